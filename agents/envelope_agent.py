@@ -25,9 +25,15 @@ the nearest node (the environment's draws lie inside the grid, see docs/baseline
 Policy (:class:`EnvelopeAgent`).  Per sub-environment, from the observation
 (docs/environment.md):
 
-* the wind estimate U = ``wind_factor`` × max(m10, m60, g3 / ``gust_factor``) + ``trend_gain`` × max(0, m10 − m60)
-  + ``wind_margin_ms`` (m10, m60 the anemometer's 10 s and 60 s means, g3 its 3 s gust), taken
-  as the mean wind of the table;
+* the wind estimate U = ``wind_factor`` × max(m60, g3 / ``gust_factor``)
+  + ``trend_gain`` × max(0, m10 − (1 + ``trend_deadband``) m60) + ``wind_margin_ms`` (m10, m60 the
+  anemometer's 10 s and 60 s means, g3 its 3 s gust), taken as the mean wind of the table.  The
+  anemometer's turbulence is not the car's (docs/environment.md), so the 10 s mean enters only as
+  a rising wind beyond what turbulence explains (defaults 1.1, 1.2, 3, 0.17, 0 m/s);
+* with ``direction="measured"`` (the default) the table is read, per candidate train speed, at the
+  perpendicular wind that unloads the car as U blowing from the measured direction does
+  (:class:`DirectionEquivalence`), over the direction ± ``direction_margin_deg`` (20°) widened at
+  each preview point by the heading change to it; ``direction="worst"`` reads it at U;
 * the allowed speed at the train (d = 0) and at every preview distance d_i (500, 1000, 2000 m):
   A_i = min(line speed at d_i, table(κ_i, cant_i, U, track class, axle load)), where a table
   value of 0 (no safe speed: unsafe even at a standstill, or beyond the grid) is replaced by
@@ -77,10 +83,19 @@ NODE_TOL = {"kappa": 1.0e-7, "cant_mm": 0.05, "wind_ms": 1.0e-4, "track_class": 
 
 # defaults (docs/baselines.md, "The envelope agent": how they were chosen)
 DEFAULT_WIND_FACTOR = 1.1
-DEFAULT_WIND_MARGIN_MS = 1.0
-DEFAULT_GUST_FACTOR = 1.3
+DEFAULT_WIND_MARGIN_MS = 0.0
+DEFAULT_GUST_FACTOR = 1.2
 DEFAULT_TREND_GAIN = 3.0
+#: 2 σ of (m10 − m60) / m60 measured in steady turbulence (docs/baselines.md)
+DEFAULT_TREND_DEADBAND = 0.17
 DEFAULT_CRAWL_KMH = 40.0
+DEFAULT_DIRECTION = "measured"
+DEFAULT_DIRECTION_MARGIN_DEG = 20.0
+DIRECTIONS = ("measured", "worst")
+#: candidate train speeds of the direction equivalence [km/h] (its speed bins)
+CANDIDATE_SPEEDS_KMH = np.arange(0.0, 320.0 + 1e-9, 10.0)
+#: direction samples across each direction range
+N_DIRECTION_SAMPLES = 9
 
 
 def _env_dynamics_defaults() -> dict:
@@ -237,6 +252,88 @@ def load_table(name_or_path: str | Path = DEFAULT_TABLE) -> EnvelopeTable:
     return EnvelopeTable.from_dict(d, str(p))
 
 
+# =========================================================================== wind direction
+
+
+class DirectionEquivalence:
+    """The perpendicular wind that unloads the car as the measured wind does (docs/baselines.md,
+    "Wind direction").
+
+    The tables hold the envelope for a wind blowing at 90° to the track (the worse of the two
+    sides).  A wind of mean U blowing towards θ (from the direction of travel, clockwise, the
+    observation's convention) at train speed v loads the car with the steady aerodynamic loads
+    F_y, F_z, M_x of the vehicle's coefficient table (:func:`hsr_gym.physics.wind.aero_loads_track`,
+    no turbulence), whose rigid-body unloading of the lighter side is
+
+        W(v, U, θ) = ½ (|M_x − h_c F_y| / b0 + F_z)
+
+    (:func:`hsr_gym.physics.quasi_static.rigid_unloading`'s wind terms; h_c the car body's CG
+    height, b0 the half contact base).  The equivalent perpendicular wind U_eq solves
+    W(v, U_eq, 90°) = W(v, U, θ) (bisection; W rises with U at 90°), so the table is read at U_eq.
+    ``ratio`` holds ρ = U_eq / U on a grid of v (0–90 m/s), U (1–45 m/s) and θ (0–180°; W is
+    symmetric in ±θ).  At a standstill W ∝ U² C(θ) and ρ = sqrt(W(0, U, θ) / W(0, U, 90°)) exactly.
+    Lookups take the largest ρ of the grid cell that holds the query (conservative)."""
+
+    V_GRID = np.arange(0.0, 92.0, 2.0)
+    U_GRID = np.arange(1.0, 46.0, 1.0)
+    TH_GRID_DEG = np.arange(0.0, 180.0 + 1e-9, 2.5)
+
+    def __init__(self, vehicle: str = "hsr_reference", wind_params: str = "default"):
+        from hsr_gym.params.vehicle import load_vehicle
+        from hsr_gym.params.wind import load_wind
+        from hsr_gym.physics.wind import aero_loads_track
+        veh = load_vehicle(vehicle)
+        wind = load_wind(wind_params)
+        hc = veh.geometry.car_body_cg_height_m
+        b0 = veh.geometry.contact_semi_base_m
+
+        def unloading(V, U, th):
+            fy, fz, mx = aero_loads_track(V, U, 0.0, 0.0, 0.0, th, veh.aerodynamics, wind, hc)
+            return 0.5 * (np.abs(mx - hc * fy) / b0 + fz)
+
+        V, U, T = np.meshgrid(self.V_GRID, self.U_GRID, np.radians(self.TH_GRID_DEG), indexing="ij")
+        target = unloading(V, U, T)
+        perp = 0.5 * math.pi
+        if np.any(np.diff(unloading(V[..., 0], U[..., 0], perp), axis=1) <= 0.0):
+            raise ConfigError("vehicle.aerodynamics", vehicle, "coefficients whose unloading at 90° rises with the "
+                              "wind speed (the equivalence needs it)")
+        lo, hi = np.zeros_like(U), np.full_like(U, 4.0 * self.U_GRID[-1])
+        for _ in range(48):                               # bisection to < 1e-12 of 180 m/s
+            mid = 0.5 * (lo + hi)
+            below = unloading(V, mid, perp) < target
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        self.ratio = 0.5 * (lo + hi) / U                  # (nV, nU, nθ)
+        self.vehicle, self.wind_params = vehicle, wind_params
+
+    def ratio_at(self, v_ms, u_ms, theta_deg) -> np.ndarray:
+        """ρ at each query (arrays broadcast): the largest over the grid cell around it; v and U
+        beyond the grid take its last cell, θ is folded into [0°, 180°]."""
+        v, u, th = np.broadcast_arrays(np.asarray(v_ms, float), np.asarray(u_ms, float),
+                                       np.asarray(theta_deg, float))
+        th = np.abs((th + 180.0) % 360.0 - 180.0)
+        out = np.zeros(v.shape)
+        idx = []
+        for g, x in ((self.V_GRID, v), (self.U_GRID, u), (self.TH_GRID_DEG, th)):
+            i = np.clip(np.searchsorted(g, x, side="right") - 1, 0, g.size - 2)
+            idx.append((i, i + 1))
+        for a in idx[0]:
+            for b in idx[1]:
+                for c in idx[2]:
+                    out = np.maximum(out, self.ratio[a, b, c])
+        return out
+
+
+_EQUIVALENCES: dict = {}
+
+
+def _equivalence(vehicle: str, wind_params: str) -> DirectionEquivalence:
+    """One :class:`DirectionEquivalence` per (vehicle, wind parameters) per process."""
+    key = (vehicle, wind_params)
+    if key not in _EQUIVALENCES:
+        _EQUIVALENCES[key] = DirectionEquivalence(vehicle, wind_params)
+    return _EQUIVALENCES[key]
+
+
 # =========================================================================== agent
 
 
@@ -255,6 +352,8 @@ class _Layout:
     g3: int
     track_class: int
     axle: int
+    dir_sin: int
+    dir_cos: int
 
     @classmethod
     def for_dim(cls, obs_dim: int) -> "_Layout":
@@ -268,7 +367,8 @@ class _Layout:
                    tuple(ix(f"line_speed_ahead_preview {j}") for j in range(n)), ix("curvature"),
                    tuple(ix(f"curvature_ahead_preview {j}") for j in range(n)), ix("cant"),
                    tuple(ix(f"cant_ahead_preview {j}") for j in range(n)), ix("wind_mean_10s"),
-                   ix("wind_mean_60s"), ix("wind_gust_3s"), ix("track_class"), ix("axle_load"))
+                   ix("wind_mean_60s"), ix("wind_gust_3s"), ix("track_class"), ix("axle_load"), ix("wind_dir_sin"),
+                   ix("wind_dir_cos"))
 
 
 class EnvelopeAgent:
@@ -280,8 +380,16 @@ class EnvelopeAgent:
     wind_factor : multiplies the measured wind [-], >= 1.
     wind_margin_ms : added to the wind estimate [m/s], >= 0.
     gust_factor : the 3 s gust divided by it is a mean-wind estimate, >= 1.
-    trend_gain : × max(0, 10 s mean − 60 s mean) added to the estimate (a rising wind), >= 0.
+    trend_gain : × max(0, m10 − (1 + trend_deadband) m60) added to the estimate (a rising wind), >= 0.
+    trend_deadband : the rise of the 10 s mean over the 60 s mean, relative to the 60 s mean, that
+        turbulence alone explains (default 0.17, 2 σ in steady turbulence), 0-1.
     crawl_kmh : commanded where the table has no safe speed (0), 0-100 km/h (0: a stop).
+    direction : ``"measured"`` (default): read the table at the perpendicular wind equivalent to the
+        measured one at each candidate train speed (:class:`DirectionEquivalence`); ``"worst"``: at
+        the measured speed as if it blew at 90° (the first versions' rule).
+    direction_margin_deg : the measured direction ± this (vane noise, the veer of the wind at the
+        car, the anemometer's 10 s mean) is searched for the worst, 0-180°; at a preview point the
+        range is widened by the heading change to it (:meth:`direction_ranges_deg`).
     brake_ms2 : the deceleration of the look-ahead [m/s²] (default: the environment's ATP braking rate).
     preview_m : the observation's preview distances [m] (default: configs/envs/default.yaml's).
     """
@@ -291,7 +399,9 @@ class EnvelopeAgent:
     def __init__(self, table: EnvelopeTable, *, wind_factor: float = DEFAULT_WIND_FACTOR,
                  wind_margin_ms: float = DEFAULT_WIND_MARGIN_MS,
                  gust_factor: float = DEFAULT_GUST_FACTOR, trend_gain: float = DEFAULT_TREND_GAIN,
-                 crawl_kmh: float = DEFAULT_CRAWL_KMH,
+                 trend_deadband: float = DEFAULT_TREND_DEADBAND,
+                 crawl_kmh: float = DEFAULT_CRAWL_KMH, direction: str = DEFAULT_DIRECTION,
+                 direction_margin_deg: float = DEFAULT_DIRECTION_MARGIN_DEG,
                  brake_ms2: float | None = None, preview_m: Sequence[float] | None = None):
         if not isinstance(table, EnvelopeTable):
             raise ConfigError("agent.table", type(table).__name__, "an EnvelopeTable (load_table)")
@@ -300,7 +410,15 @@ class EnvelopeAgent:
         self.wind_margin_ms = check_real("agent.wind_margin_ms", wind_margin_ms, 0.0, 50.0)
         self.gust_factor = check_real("agent.gust_factor", gust_factor, 1.0, 5.0)
         self.trend_gain = check_real("agent.trend_gain", trend_gain, 0.0, 100.0)
+        self.trend_deadband = check_real("agent.trend_deadband", trend_deadband, 0.0, 1.0)
         self.crawl_kmh = check_real("agent.crawl_kmh", crawl_kmh, 0.0, 100.0)
+        if direction not in DIRECTIONS:
+            raise ConfigError("agent.direction", direction, " or ".join(DIRECTIONS))
+        self.direction = direction
+        self.direction_margin_deg = check_real("agent.direction_margin_deg", direction_margin_deg, 0.0, 180.0)
+        cfg = table.meta.get("config", {}) if isinstance(table.meta, dict) else {}
+        self.equivalence = (_equivalence(str(cfg.get("vehicle", "hsr_reference")), str(cfg.get("wind", {}).get(
+            "params", "default"))) if direction == "measured" else None)
         dflt = _env_dynamics_defaults()
         self.brake_ms2 = check_real("agent.brake_ms2", dflt["brake_ms2"] if brake_ms2 is None else brake_ms2,
                                     0.0, 5.0, lo_open=True)
@@ -317,10 +435,10 @@ class EnvelopeAgent:
         self.last_wind_ms: np.ndarray | None = None
 
     def wind_estimate_ms(self, m10, m60, g3) -> np.ndarray:
-        """The mean wind the table is read at (class docstring)."""
+        """The mean wind the table is read at (module docstring)."""
         m10, m60, g3 = (np.asarray(a, dtype=np.float64) for a in (m10, m60, g3))
-        return (self.wind_factor * np.maximum(np.maximum(m10, m60), g3 / self.gust_factor)
-                + self.trend_gain * np.maximum(0.0, m10 - m60) + self.wind_margin_ms)
+        return (self.wind_factor * np.maximum(m60, g3 / self.gust_factor)
+                + self.trend_gain * np.maximum(0.0, m10 - (1.0 + self.trend_deadband) * m60) + self.wind_margin_ms)
 
     def effective_distances_m(self) -> np.ndarray:
         """The distance each allowed speed is braked for: 0 for the train's position, and for the
@@ -334,6 +452,34 @@ class EnvelopeAgent:
     def lookahead_speed_ms(self, allowed_ms: np.ndarray, dist_m: np.ndarray) -> np.ndarray:
         """min over the points of sqrt(A_i² + 2 a d_i): allowed_ms (n, k) at distances dist_m (k,)."""
         return np.sqrt(np.asarray(allowed_ms) ** 2 + 2.0 * self.brake_ms2 * np.asarray(dist_m)[None, :]).min(axis=1)
+
+    def direction_ranges_deg(self, kappa_signed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi), each (n, k): the offsets [°] from the measured direction searched at the train
+        (column 0) and at each preview point d_i: ± the margin, widened by the heading change from
+        the train to d_i, which lies between d_i × the smallest and d_i × the largest signed
+        curvature seen up to d_i (κ > 0 turns left, which turns a wind of fixed compass direction
+        clockwise relative to the track: θ grows by the heading change).  ``kappa_signed`` [1/m]."""
+        d = np.array((0.0,) + tuple(self.preview_m))[None, :]
+        kmin = np.minimum.accumulate(np.minimum(kappa_signed, 0.0), axis=1)
+        kmax = np.maximum.accumulate(np.maximum(kappa_signed, 0.0), axis=1)
+        return -self.direction_margin_deg + np.degrees(d * kmin), self.direction_margin_deg + np.degrees(d * kmax)
+
+    def direction_safe_speed_ms(self, kappa_signed, cant, u_ms, theta_deg, track_class, axle_t) -> np.ndarray:
+        """(n, k) allowed speeds [m/s] (0: none) for the measured mean wind ``u_ms`` (n,) blowing towards
+        ``theta_deg`` (n,): per speed bin [c_m, c_m+1] of CANDIDATE_SPEEDS_KMH, the table at the largest
+        equivalent perpendicular wind over the bin's ends and the direction range; the bin allows
+        min(table speed, c_m+1) when the table speed reaches c_m; the largest of these."""
+        c = CANDIDATE_SPEEDS_KMH * KMH
+        lo, hi = self.direction_ranges_deg(kappa_signed)                              # (n, k)
+        f = np.linspace(0.0, 1.0, N_DIRECTION_SAMPLES)
+        th = theta_deg[:, None, None] + lo[:, :, None] + (hi - lo)[:, :, None] * f
+        rho = self.equivalence.ratio_at(c[None, None, :, None], u_ms[:, None, None, None], th[:, :, None, :])
+        rho = rho.max(axis=3)                                                        # (n, k, n_c)
+        ueq = u_ms[:, None, None] * np.maximum(rho[:, :, :-1], rho[:, :, 1:])        # (n, k, n_bins)
+        S = self.table.safe_speed_ms(np.abs(kappa_signed)[:, :, None], cant[:, :, None], ueq, track_class[:, None, None],
+                                     axle_t[:, None, None])
+        ok = S >= c[None, None, :-1] - 1e-9
+        return np.where(ok, np.minimum(S, c[None, None, 1:]), 0.0).max(axis=2)
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """(action, state): ``(1,)`` for one observation, ``(n, 1)`` for a batch; ``state`` is returned as given."""
@@ -352,8 +498,13 @@ class EnvelopeAgent:
         tc = np.rint(b[:, L.track_class] * 6.0 * 1000.0) / 1000.0
         ax = b[:, L.axle] * AXLE_SCALE
         n, k = line.shape
-        S = self.table.safe_speed_ms(kap, cant, np.repeat(u[:, None], k, 1), np.repeat(tc[:, None], k, 1),
-                                     np.repeat(ax[:, None], k, 1))
+        if self.equivalence is None:
+            S = self.table.safe_speed_ms(kap, cant, np.repeat(u[:, None], k, 1), np.repeat(tc[:, None], k, 1),
+                                         np.repeat(ax[:, None], k, 1))
+        else:
+            theta = np.degrees(np.arctan2(b[:, L.dir_sin], b[:, L.dir_cos]))
+            kap_signed = b[:, (L.kappa,) + L.kappa_ahead] / KAPPA_SCALE
+            S = self.direction_safe_speed_ms(kap_signed, cant, u, theta, tc, ax)
         S = np.where(S > 0.0, S, self.crawl_kmh * KMH)                  # no safe speed: the least-risk crawl
         allowed = np.minimum(line, S)
         v = self.lookahead_speed_ms(allowed, self.effective_distances_m())
@@ -364,7 +515,9 @@ class EnvelopeAgent:
 
     def __repr__(self) -> str:
         return (f"EnvelopeAgent(table={self.table.path!r}, wind_factor={self.wind_factor:g}, wind_margin_ms={self.wind_margin_ms:g}, "
-                f"gust_factor={self.gust_factor:g}, trend_gain={self.trend_gain:g}, crawl_kmh={self.crawl_kmh:g}, "
+                f"gust_factor={self.gust_factor:g}, trend_gain={self.trend_gain:g}, "
+                f"trend_deadband={self.trend_deadband:g}, crawl_kmh={self.crawl_kmh:g}, "
+                f"direction={self.direction!r}, direction_margin_deg={self.direction_margin_deg:g}, "
                 f"brake_ms2={self.brake_ms2:g})")
 
 

@@ -24,7 +24,7 @@ KMH = 1.0 / 3.6
 
 
 def obs(line_kmh=300.0, wind_ms=0.0, kappa=(0.0, 0.0, 0.0, 0.0), cant_mm=(0.0, 0.0, 0.0, 0.0), track_class=4,
-        axle_t=13.85, line_ahead_kmh=None, m60=None, g3=None) -> np.ndarray:
+        axle_t=13.85, line_ahead_kmh=None, m60=None, g3=None, theta_deg=90.0) -> np.ndarray:
     """One observation as the environment encodes it (float32, scaled): here + the 3 previews."""
     o = np.zeros(len(NAMES), np.float32)
     o[IDX["line_speed"]] = line_kmh * KMH / V_SCALE
@@ -40,6 +40,8 @@ def obs(line_kmh=300.0, wind_ms=0.0, kappa=(0.0, 0.0, 0.0, 0.0), cant_mm=(0.0, 0
     o[IDX["wind_gust_3s"]] = (wind_ms if g3 is None else g3) / WIND_SCALE
     o[IDX["track_class"]] = track_class / 6.0
     o[IDX["axle_load"]] = axle_t / AXLE_SCALE
+    o[IDX["wind_dir_sin"]] = np.sin(np.radians(theta_deg))
+    o[IDX["wind_dir_cos"]] = np.cos(np.radians(theta_deg))
     return o
 
 
@@ -48,7 +50,9 @@ def commanded_kmh(action, line_kmh=300.0) -> np.ndarray:
 
 
 def plain_agent(table, **kw) -> EnvelopeAgent:
-    """No margin, the gust and trend terms off: the agent reads the table at the 10 s mean."""
+    """No margin, the gust and trend terms off, the wind taken as perpendicular: the agent reads
+    the table at the 60 s mean."""
+    kw.setdefault("direction", "worst")
     return EnvelopeAgent(table, wind_factor=1.0, wind_margin_ms=0.0, gust_factor=5.0, trend_gain=0.0, **kw)
 
 
@@ -216,10 +220,73 @@ def test_lookahead_brakes_for_a_restrictive_curve_ahead():
 
 def test_wind_estimate():
     t = synthetic_table()
-    ag = EnvelopeAgent(t, wind_factor=1.1, wind_margin_ms=1.5, gust_factor=1.25, trend_gain=2.0)
-    # F max(m10, m60, g3 / G) + gain max(0, m10 - m60) + margin
-    assert ag.wind_estimate_ms(10.0, 8.0, 15.0) == pytest.approx(1.1 * max(10.0, 8.0, 12.0) + 2.0 * 2.0 + 1.5)
+    ag = EnvelopeAgent(t, wind_factor=1.1, wind_margin_ms=1.5, gust_factor=1.25, trend_gain=2.0, trend_deadband=0.1)
+    # F max(m60, g3 / G) + gain max(0, m10 - (1 + deadband) m60) + margin
+    assert ag.wind_estimate_ms(10.0, 8.0, 15.0) == pytest.approx(1.1 * max(8.0, 12.0) + 2.0 * (10.0 - 8.8) + 1.5)
     assert ag.wind_estimate_ms(10.0, 12.0, 10.0) == pytest.approx(1.1 * 12.0 + 1.5)
+    assert ag.wind_estimate_ms(8.7, 8.0, 8.0) == pytest.approx(1.1 * 8.0 + 1.5)       # inside the deadband
+
+
+# --------------------------------------------------------------------------- wind direction
+
+
+def test_direction_equivalence_closed_forms():
+    """Invariant: at 90° the equivalent perpendicular wind is the wind itself (ρ = 1 to the bisection's
+    tolerance) at every train and wind speed.  Closed form: at a standstill the steady loads scale
+    with U² at a fixed yaw angle, so ρ(0, U, θ) = sqrt(W(0, U, θ) / W(0, U, 90°)), W the rigid-body
+    unloading ½ (|M_x − h_c F_y| / b0 + F_z) of the coefficient table, whatever U."""
+    from hsr_gym.agents.envelope_agent import DirectionEquivalence
+    from hsr_gym.params.vehicle import load_vehicle
+    from hsr_gym.params.wind import load_wind
+    from hsr_gym.physics.wind import aero_loads_track
+    e = DirectionEquivalence()
+    i90 = int(np.flatnonzero(np.isclose(e.TH_GRID_DEG, 90.0))[0])
+    assert np.max(np.abs(e.ratio[:, :, i90] - 1.0)) < 1e-9
+    veh, wind = load_vehicle("hsr_reference"), load_wind("default")
+    hc, b0 = veh.geometry.car_body_cg_height_m, veh.geometry.contact_semi_base_m
+
+    def W(th_deg, U=10.0):
+        fy, fz, mx = aero_loads_track(0.0, U, 0.0, 0.0, 0.0, np.radians(th_deg), veh.aerodynamics, wind, hc)
+        return 0.5 * (abs(mx - hc * fy) / b0 + fz)
+    for j in (4, 12, 20, 28, 52, 60):
+        th = e.TH_GRID_DEG[j]
+        want = np.sqrt(W(th) / W(90.0))
+        assert np.allclose(e.ratio[0, :, j], want, rtol=1e-9, atol=1e-9), th
+    assert np.all(e.ratio >= 0.0)
+
+
+def test_measured_direction_against_the_perpendicular_rule():
+    """Invariants of the direction rule on the shipped table: searching every direction (margin 180°)
+    includes 90°, so the command is never above the perpendicular rule's; a tailwind at speed
+    (θ = 0, margin 0) barely loads the car, so the command is the line speed where the
+    perpendicular rule restricts."""
+    t = load_table()
+    worst = EnvelopeAgent(t, direction="worst")
+    every = EnvelopeAgent(t, direction="measured", direction_margin_deg=180.0)
+    tail = EnvelopeAgent(t, direction="measured", direction_margin_deg=0.0)
+    rows = np.stack([obs(wind_ms=w, theta_deg=th, kappa=kap, cant_mm=c)
+                     for w in (5.0, 15.0, 20.0, 24.0, 28.0) for th in (0.0, 40.0, 90.0, 130.0, 250.0)
+                     for kap, c in (((0.0,) * 4, (0.0,) * 4), ((1 / 3000,) * 4, (150.0,) * 4))])
+    v_worst = commanded_kmh(worst.predict(rows)[0])
+    v_every = commanded_kmh(every.predict(rows)[0])
+    assert np.all(v_every <= v_worst + 1e-6)
+    assert np.any(v_every < v_worst - 1.0)                  # some direction loads more than 90° at some speed
+    r = obs(wind_ms=24.0, theta_deg=0.0)
+    assert commanded_kmh(worst.predict(r)[0])[0] < 200.0
+    assert commanded_kmh(tail.predict(r)[0])[0] == pytest.approx(300.0, abs=1e-3)
+
+
+def test_direction_ranges_follow_the_heading_change():
+    """Closed form: a left curve (κ > 0) turns a wind of fixed compass direction clockwise relative to
+    the track by d κ at the preview distance d, so the range there is [−m, m + d κ] (degrees); a
+    right curve widens it on the other side."""
+    ag = EnvelopeAgent(synthetic_table(), direction_margin_deg=15.0)
+    k = 1.0 / 2000.0
+    lo, hi = ag.direction_ranges_deg(np.array([[0.0, k, k, k], [0.0, 0.0, -k, 0.0]]))
+    d = np.array([0.0, 500.0, 1000.0, 2000.0])
+    assert np.allclose(lo[0], -15.0) and np.allclose(hi[0], 15.0 + np.degrees(d * k))
+    assert np.allclose(hi[1], 15.0)
+    assert np.allclose(lo[1], -15.0 - np.degrees(np.array([0.0, 0.0, 1000.0, 2000.0]) * k))
 
 
 # --------------------------------------------------------------------------- predict
@@ -252,7 +319,9 @@ def test_bad_input_names_the_field(tmp_path):
     for kw, f in [({"wind_factor": 0.9}, "agent.wind_factor"), ({"wind_margin_ms": -1.0}, "agent.wind_margin_ms"), ({"wind_margin_ms": float("nan")},
                   "agent.wind_margin_ms"), ({"gust_factor": 0.5}, "agent.gust_factor"),
                   ({"trend_gain": -1}, "agent.trend_gain"), ({"brake_ms2": 0.0}, "agent.brake_ms2"),
-                  ({"crawl_kmh": -1.0}, "agent.crawl_kmh"), ({"crawl_kmh": 150.0}, "agent.crawl_kmh")]:
+                  ({"crawl_kmh": -1.0}, "agent.crawl_kmh"), ({"crawl_kmh": 150.0}, "agent.crawl_kmh"),
+                  ({"trend_deadband": -0.1}, "agent.trend_deadband"), ({"direction": "north"}, "agent.direction"),
+                  ({"direction_margin_deg": 200.0}, "agent.direction_margin_deg")]:
         with pytest.raises(ConfigError) as e:
             EnvelopeAgent(t, **kw)
         assert e.value.field == f
