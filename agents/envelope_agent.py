@@ -172,24 +172,33 @@ class EnvelopeTable:
 
     def safe_speed_ms(self, kappa, cant_mm, wind_ms, track_class, axle_t) -> np.ndarray:
         """The conservative table speed [m/s] at each query (arrays broadcast together): the
-        minimum over the neighbouring nodes on every axis (module docstring)."""
-        kappa, cant, wind, tc, ax = (np.asarray(a, dtype=np.float64) for a in
-                                     np.broadcast_arrays(np.abs(kappa), cant_mm, wind_ms, track_class, axle_t))
-        shape = kappa.shape
-        kappa, cant, wind, tc, ax = (a.reshape(-1) for a in (kappa, cant, wind, tc, ax))
+        minimum over the neighbouring nodes on every axis (module docstring).  The minimum over
+        the curve, class and axle-load neighbours is taken once per node of the wind axis on the
+        broadcast shape of those four inputs, then per query over its wind neighbours (the same
+        minimum: it is taken over the same set of nodes), so many winds at one place cost little."""
+        kappa, cant, tc, ax = (np.asarray(a, dtype=np.float64) for a in
+                               np.broadcast_arrays(np.abs(kappa), cant_mm, track_class, axle_t))
+        wind = np.asarray(wind_ms, dtype=np.float64)
+        bshape = kappa.shape
+        shape = np.broadcast_shapes(bshape, wind.shape)
+        kappa, cant, tc, ax = (a.reshape(-1) for a in (kappa, cant, tc, ax))
         curves, sharper = self._curve_neighbours(kappa, np.maximum(cant, 0.0))
         clo, chi = _brackets(self.track_classes.astype(float), tc, NODE_TOL["track_class"])
         alo, ahi = _brackets(self.axle_loads_t, ax, NODE_TOL["axle_t"])
-        wlo, whi = _brackets(self.winds_ms, wind, NODE_TOL["wind_ms"])
-        v = np.full(kappa.shape, np.inf)
         S = self.speeds_ms
+        nw = self.winds_ms.size
+        sub = np.full((kappa.size, nw), np.inf)
         for c in (clo, chi):
             for a in (alo, ahi):
                 for cu in curves:
-                    for w in (wlo, whi):
-                        v = np.minimum(v, S[c, a, cu, w])
-        v[wind > self.winds_ms[-1] + NODE_TOL["wind_ms"]] = 0.0
-        v[sharper] = 0.0
+                    sub = np.minimum(sub, S[c, a, cu, :])
+        sub[sharper] = 0.0
+        sub = np.broadcast_to(sub.reshape(bshape + (nw,)), shape + (nw,)).reshape(-1, nw)
+        w = np.broadcast_to(wind, shape).reshape(-1)
+        wlo, whi = _brackets(self.winds_ms, w, NODE_TOL["wind_ms"])
+        rows = np.arange(w.size)
+        v = np.minimum(sub[rows, wlo], sub[rows, whi])
+        v[w > self.winds_ms[-1] + NODE_TOL["wind_ms"]] = 0.0
         return v.reshape(shape)
 
     # ---------------------------------------------------------------- io
@@ -303,24 +312,19 @@ class DirectionEquivalence:
             below = unloading(V, mid, perp) < target
             lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
         self.ratio = 0.5 * (lo + hi) / U                  # (nV, nU, nθ)
+        r = self.ratio
+        #: the largest ρ over the 8 corners of each grid cell (nV − 1, nU − 1, nθ − 1)
+        self.cell_max = np.max([r[i:r.shape[0] - 1 + i, j:r.shape[1] - 1 + j, k:r.shape[2] - 1 + k]
+                                for i in (0, 1) for j in (0, 1) for k in (0, 1)], axis=0)
         self.vehicle, self.wind_params = vehicle, wind_params
 
     def ratio_at(self, v_ms, u_ms, theta_deg) -> np.ndarray:
-        """ρ at each query (arrays broadcast): the largest over the grid cell around it; v and U
-        beyond the grid take its last cell, θ is folded into [0°, 180°]."""
-        v, u, th = np.broadcast_arrays(np.asarray(v_ms, float), np.asarray(u_ms, float),
-                                       np.asarray(theta_deg, float))
-        th = np.abs((th + 180.0) % 360.0 - 180.0)
-        out = np.zeros(v.shape)
-        idx = []
-        for g, x in ((self.V_GRID, v), (self.U_GRID, u), (self.TH_GRID_DEG, th)):
-            i = np.clip(np.searchsorted(g, x, side="right") - 1, 0, g.size - 2)
-            idx.append((i, i + 1))
-        for a in idx[0]:
-            for b in idx[1]:
-                for c in idx[2]:
-                    out = np.maximum(out, self.ratio[a, b, c])
-        return out
+        """ρ at each query (arrays broadcast): the largest over the grid cell around it (``cell_max``);
+        v and U beyond the grid take its last cell, θ is folded into [0°, 180°]."""
+        th = np.abs((np.asarray(theta_deg, float) + 180.0) % 360.0 - 180.0)
+        ix = [np.clip(np.floor((np.asarray(x, float) - g[0]) / (g[1] - g[0])).astype(np.intp), 0, g.size - 2)
+              for g, x in ((self.V_GRID, v_ms), (self.U_GRID, u_ms), (self.TH_GRID_DEG, th))]
+        return self.cell_max[ix[0], ix[1], ix[2]]
 
 
 _EQUIVALENCES: dict = {}
