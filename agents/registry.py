@@ -131,12 +131,15 @@ def _sb3(algo: str) -> Callable[[str | None], object]:
         except Exception as e:   # a damaged or foreign zip: SB3 raises many kinds (KeyError, ValueError, ...)
             raise ConfigError("agent", spec, f"a Stable-Baselines3 {algo.upper()} model zip (loading failed: "
                               f"{type(e).__name__}: {' '.join(str(e).split())[:200]})") from None
+        meta = getattr(model, "hsr_gym_train", None)
+        residual = meta.get("residual") if isinstance(meta, dict) else None
         want = _expected_obs_shape()
+        if residual:                       # trained on [observation, envelope advice] (agents/residual.py)
+            want = (want[0] + 1,)
         have = tuple(getattr(model.observation_space, "shape", None) or ())
         if have != want:
             raise ConfigError("agent", spec, f"a policy for this environment's observations, shape {want} (this "
                               f"model was trained on observations of shape {have})")
-        meta = getattr(model, "hsr_gym_train", None)
         trained_normalized = isinstance(meta, dict) and bool(meta.get("normalize")) and bool(meta.get("norm_obs", True))
         vn_path = _vecnormalize_file(p)
         vn = None
@@ -155,7 +158,16 @@ def _sb3(algo: str) -> Callable[[str | None], object]:
             if not hasattr(vn, "normalize_obs") or shape != want:
                 raise ConfigError("agent", spec, f"VecNormalize statistics for observations of shape {want} in "
                                   f"{vn_path.name} (they have shape {shape})")
-        return SB3Agent(model, vn, name=f"{algo}:{p.name}")
+        agent = SB3Agent(model, vn, name=f"{algo}:{p.name}")
+        if residual:
+            from .residual import ResidualAgent, check_wrapper_kwargs
+            try:
+                kw = check_wrapper_kwargs(residual, "residual")
+            except ConfigError as e:
+                raise ConfigError("agent", spec, f"a model whose training record's residual settings are valid "
+                                  f"({e.field}: {e.allowed})") from None
+            return ResidualAgent(agent, name=f"{algo}:{p.name}", **kw)
+        return agent
     return make
 
 

@@ -74,6 +74,8 @@ ENV_KWARGS = ("config", "suite")     #: suite: hsr-gym train only (the zoo passe
 MAX_ENVS = 4096
 CURVE_COLUMNS = ("timesteps", "episodes", "return", "cost", "delay_s", "overturns", "lambda")
 VECNORM_SUFFIX = ".vecnormalize.pkl"
+LAG_WRAPPER = "hsr_gym.agents.lagrangian.LagrangianCostWrapper"
+RESIDUAL_WRAPPER = "hsr_gym.agents.residual.EnvelopeResidualWrapper"
 MODEL_META = "hsr_gym_train"        #: the model attribute (saved in the zip's data) that records how it was trained
 TRAIN_SEED_KEY = 9_001
 EVAL_SEED_BASE = 2 ** 40
@@ -102,6 +104,8 @@ class TrainConfig:
     lagrangian: dict | None           #: the cost wrapper's keyword arguments (None: no Lagrangian)
     raw: dict = field(repr=False)     #: the file's mapping for the env id (as written)
     source: str | None = None
+    residual: dict | None = None      #: the envelope-residual wrapper's keyword arguments (None: none)
+    wrapper_order: list = field(default_factory=list)   #: the vec_env_wrapper classes in the file's order
 
     def algo_class(self):
         import stable_baselines3 as sb3
@@ -151,21 +155,35 @@ def _is_int(v) -> bool:
         (isinstance(v, float) and math.isfinite(v) and v == int(v))
 
 
+def _class_items(value, field_name: str, allowed: tuple[str, ...], src) -> list[tuple[str, Any]]:
+    """A zoo ``vec_env_wrapper`` / ``callback`` value: a class name or a list of them, each optionally
+    with keyword arguments ({name: {kwargs}}); each one of ``allowed``, none twice."""
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise ConfigError(field_name, value, " and/or ".join(allowed), src)
+    out = []
+    for item in items:
+        if isinstance(item, str):
+            name, kwargs = item, {}
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+        else:
+            raise ConfigError(field_name, value, "a class name or {name: {kwargs}}, of " + ", ".join(allowed),
+                              src)
+        if name not in allowed:
+            raise ConfigError(field_name, name, " or ".join(allowed) + " (those hsr-gym train runs)", src)
+        if name in [n for n, _ in out]:
+            raise ConfigError(field_name, name, "each wrapper once", src)
+        out.append((name, kwargs))
+    return out
+
+
 def _class_entry(value, field_name: str, allowed_name: str, src):
-    """A zoo ``vec_env_wrapper`` / ``callback`` value: the one allowed class, with optional kwargs."""
+    """A zoo ``callback`` value: the one allowed class, with optional kwargs."""
     items = value if isinstance(value, list) else [value]
     if len(items) != 1:
         raise ConfigError(field_name, value, f"{allowed_name} (one entry)", src)
-    item = items[0]
-    if isinstance(item, str):
-        name, kwargs = item, {}
-    elif isinstance(item, dict) and len(item) == 1:
-        name, kwargs = next(iter(item.items()))
-    else:
-        raise ConfigError(field_name, value, f"{allowed_name} or {{{allowed_name}: {{kwargs}}}}", src)
-    if name != allowed_name:
-        raise ConfigError(field_name, name, allowed_name + " (the only one hsr-gym train runs)", src)
-    return kwargs
+    return _class_items(items, field_name, (allowed_name,), src)[0][1]
 
 
 def load_train_config(path: str | os.PathLike | dict, algo: str | None = None,
@@ -269,20 +287,31 @@ def load_train_config(path: str | os.PathLike | dict, algo: str | None = None,
             load_config(env_config)
         except ConfigError as e:
             raise ConfigError(f"{env_id}.env_kwargs.config.{e.field}", e.value, e.allowed, src) from None
-    lag = None
-    if "vec_env_wrapper" in h or "callback" in h:
+    lag = residual = None
+    wrappers = []
+    if "vec_env_wrapper" in h:
+        from . import residual as _res
+        from .lagrangian import WRAPPER_NAME as LAG_NAME
+        wrappers = _class_items(h["vec_env_wrapper"], f("vec_env_wrapper"), (LAG_NAME, _res.WRAPPER_NAME), src)
+    names = [n for n, _ in wrappers]
+    if any(n.endswith("LagrangianCostWrapper") for n in names) or "callback" in h:
         from .lagrangian import CALLBACK_NAME, WRAPPER_NAME, check_wrapper_kwargs
         if a != "ppo":
             raise ConfigError(f("vec_env_wrapper"), h.get("vec_env_wrapper"), "only with ppo (PPO-Lagrangian)", src)
-        if "vec_env_wrapper" not in h or "callback" not in h:
+        if WRAPPER_NAME not in names or "callback" not in h:
             raise ConfigError(f("callback" if "callback" not in h else "vec_env_wrapper"), None,
                               f"both vec_env_wrapper {WRAPPER_NAME} and callback {CALLBACK_NAME}", src)
-        wk = _class_entry(h["vec_env_wrapper"], f("vec_env_wrapper"), WRAPPER_NAME, src)
         ck = _class_entry(h["callback"], f("callback"), CALLBACK_NAME, src)
         if ck:
             raise ConfigError(f("callback"), ck, f"{CALLBACK_NAME} without keyword arguments", src)
         try:
-            lag = check_wrapper_kwargs(wk, f("vec_env_wrapper"))
+            lag = check_wrapper_kwargs(dict(wrappers)[WRAPPER_NAME], f("vec_env_wrapper"))
+        except ConfigError as e:
+            raise ConfigError(e.field, e.value, e.allowed, src) from None
+    if any(n.endswith("EnvelopeResidualWrapper") for n in names):
+        from . import residual as _res
+        try:
+            residual = _res.check_wrapper_kwargs(dict(wrappers)[_res.WRAPPER_NAME], f("vec_env_wrapper"))
         except ConfigError as e:
             raise ConfigError(e.field, e.value, e.allowed, src) from None
     algo_kwargs = {k: v for k, v in h.items() if k not in ZOO_KEYS}
@@ -306,7 +335,7 @@ def load_train_config(path: str | os.PathLike | dict, algo: str | None = None,
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0 < g <= 1:
             raise ConfigError(f("gamma"), g, "a number in (0, 1]", src)
     return TrainConfig(env_id, a, int(ne), int(nt), pol, copy.deepcopy(pk), nk, env_config, algo_kwargs, lag,
-                       copy.deepcopy(h), src)
+                       copy.deepcopy(h), src, residual, [n for n in names])
 
 
 # =========================================================================== seeds
@@ -486,12 +515,17 @@ def make_vec_env(cfg: TrainConfig, n_envs: int, *, training: bool, lagrangian: d
     else:
         base = CrosswindSB3VecEnv(int(n_envs), config=copy.deepcopy(cfg.env_config), threads=threads)
     venv = VecMonitor(EpisodeStatsVecEnv(base))
-    if lagrangian is not None:
-        from .lagrangian import LagrangianCostWrapper
-        # the evaluation's stack has the same layers (SB3's sync_envs_normalization walks both side by side),
-        # with λ = 0 held (no callback updates it): it scores the environment's own reward
-        venv = LagrangianCostWrapper(venv, **(lagrangian if training else {**lagrangian, "lambda_init": 0.0,
-                                                                           "lr_lambda": 0.0}))
+    order = cfg.wrapper_order or ([LAG_WRAPPER] if lagrangian is not None else [])
+    for name in order:                          # the vec_env_wrapper list's order, as the zoo applies it
+        if name == LAG_WRAPPER and lagrangian is not None:
+            from .lagrangian import LagrangianCostWrapper
+            # the evaluation's stack has the same layers (SB3's sync_envs_normalization walks both side by side),
+            # with λ = 0 held (no callback updates it): it scores the environment's own reward
+            venv = LagrangianCostWrapper(venv, **(lagrangian if training else {**lagrangian, "lambda_init": 0.0,
+                                                                               "lr_lambda": 0.0}))
+        elif name == RESIDUAL_WRAPPER and cfg.residual is not None:
+            from .residual import EnvelopeResidualWrapper
+            venv = EnvelopeResidualWrapper(venv, **cfg.residual)
     if cfg.normalize is not None:
         kw = dict(cfg.normalize)
         if not training:
@@ -795,7 +829,7 @@ def train(config, out, *, seed: int = 0, algo: str | None = None, n_timesteps: i
         meta = {"env_id": cfg.env_id, "algo": cfg.algo, "seed": int(seed), "normalize": cfg.normalize is not None,
                 "norm_obs": bool(cfg.normalize and cfg.normalize.get("norm_obs", True)),
                 "observation_shape": list(venv.observation_space.shape), "env_config": cfg.env_config,
-                "lagrangian": cfg.lagrangian}
+                "lagrangian": cfg.lagrangian, "residual": cfg.residual}
         every = int(cfg.algo_kwargs.get("n_steps", 2048)) * cfg.n_envs if cfg.algo == "ppo" else 10_000
         log = TrainingLog(every, (state or {}).get("curve"))
         cbs = [log]
@@ -832,7 +866,7 @@ def train(config, out, *, seed: int = 0, algo: str | None = None, n_timesteps: i
                    "timesteps": int(model.num_timesteps), "resumed_from": os.fspath(resume) if resume else None,
                    "wall_s": wall, "steps_per_s": done / wall if wall > 0 else None,
                    "train_seed_base": train_env_seed(seed, t0), "eval_seed_base": eval_env_seed(seed) if eval_freq else None,
-                   "normalize": cfg.normalize, "lagrangian": cfg.lagrangian,
+                   "normalize": cfg.normalize, "lagrangian": cfg.lagrangian, "residual": cfg.residual,
                    "final_lambda": _final_lambda(venv), "model": "model.zip",
                    "vecnormalize": ("model" + VECNORM_SUFFIX) if cfg.normalize is not None else None}
         from hsr_gym.io import json_text
