@@ -71,6 +71,9 @@ skip_s: 0.5                   # start-up discarded from both records before the 
 tolerance: 0.05
 filter: {kind: butterworth, cutoff_hz: 2.0, order: 4}   # the package default Q filter (causal)
 bands_hz: [0.0, 2.0, 5.0, 20.0, 50.0, 200.0, 5000.0]    # band RMS of Q for the diagnosis
+# lateral wheel-rail law of both models in every scenario: null = each scenario's own (the vehicle set's
+# contact.lateral: spring for the bundled sets); fast-vs-full-creep.yaml runs these cases with `creep`
+contact: null
 # --quick (tests/studies, CI): two of the scenarios above, whole: 3 s of 60 km/h turbulent crosswind on
 # FRA class 6 track (peaks well past the 2 Hz filter's settling and the 0.5 s skip), and the 90 km/h
 # class 4 run that overturns at about 0.42 s (compared on the time of the overturn)

@@ -66,9 +66,9 @@ from .._jit import HAVE_NUMBA
 from ..constants import N_WHEELS
 from ..errors import ConfigError, SimulationError
 from ..excitation import Excitation
-from ..params._validate import check_int, check_real
+from ..params._validate import check_choice, check_int, check_real
 from ..params.track import TrackParams
-from ..params.vehicle import VehicleParams
+from ..params.vehicle import LATERAL_LAWS, VehicleParams
 from ..physics import fast_model as fm
 from ..physics.contact import linear_hertz_stiffness, static_compression
 from ..physics.irregularity import Corrugation, Defects, Joint
@@ -78,6 +78,7 @@ from ..physics.vehicle import (N_DOF, axle_positions, bodies, contact_geometric_
                                point_kinematics, vehicle_matrices)
 from . import _fast
 from .contact import FAILED, FALLBACK, contact_shape, contact_solve, contact_work
+from .creep_contact import creep_law, creep_solve, creep_wheel
 from .newmark import BandedSPD, newmark_coefficients
 from .track_fe import FESettings, build_track_model
 
@@ -111,6 +112,11 @@ class FEResult:
     t_overturned_s: float | None = None
     #: side that lifted (0 left, 1 right, as ``physics.route.LEFT_RAIL``/``RIGHT_RAIL``); −1: none
     overturn_side: int = -1
+    #: creep law only (else None): (T, 8) lateral position of each contact point relative to its rail
+    #: y_rel [m] (σ y_rel > c_f: flange contact), and (T, 16) the saturated creep forces Fx (8) and spin
+    #: moments Mz (8) of the wheels [N, N m] (docs/fe_solver.md, Creep contact)
+    yrel_m: np.ndarray | None = None
+    creep_FxMz: np.ndarray | None = None
 
     def outputs(self) -> np.ndarray:
         """(T, 47) array in the fast model's OUTPUT_NAMES order: 31 DOFs, Q0..Q7, Y0..Y7."""
@@ -145,13 +151,19 @@ class CoupledFE:
     curve_radius_m : None (default: straight elements along the unrolled curve), or the radius of a
         polygon of the rails in plan (:func:`~hsr_gym.fe.track_fe.build_track_model`): the check of
         the straight-element track on curves (docs/fe_solver.md, Curved track)
+    contact : lateral wheel–rail law, "spring" or "creep"; None: ``settings.contact``, else the vehicle
+        set's ``contact.lateral`` (the bundled sets: "spring").  "creep" is the fast model's creep law
+        (:mod:`hsr_gym.fe.creep_contact`; docs/fe_solver.md, Creep contact), run by the reference loop.
     """
 
     def __init__(self, vehicle: VehicleParams, track: TrackParams, settings: FESettings | None = None, *,
                  bridge=None, bridge_start_m: float = 0.0, approach_m: float = 40.0,
-                 curve_radius_m: float | None = None):
+                 curve_radius_m: float | None = None, contact: str | None = None):
         self.vp, self.tp = vehicle, track
         self.s = s = settings or FESettings()
+        law = contact if contact is not None else (s.contact if s.contact is not None else vehicle.wheel_rail.lateral)
+        #: the lateral contact law of this solver ("spring" or "creep")
+        self.contact = check_choice("contact", law, LATERAL_LAWS)
         self.nc = newmark_coefficients(s.dt_s, s.newmark_beta, s.newmark_gamma)
         a = track.sleeper.spacing_m
         self.axles = axle_positions(vehicle)
@@ -247,9 +259,16 @@ class CoupledFE:
         kH = linear_hertz_stiffness(self.Q0, tp.contact.wheel_youngs_modulus_Pa, tp.contact.poisson,
                                     g.wheel_radius_m, tp.rail.head_radius_m)
         self.kY = tp.contact.lateral_factor * kH
-        fmod = fm.build_fast_model(vp, tp)
+        fmod = fm.build_fast_model(vp, tp, lateral="spring")
         self.Bv = fmod.Bf[:N_DOF, fm.I_ACC_Y:fm.I_WIND_MX + 1].copy()   # the fast model's vehicle load terms
-        if HAVE_NUMBA:
+        self.creep = None
+        if self.contact == "creep":
+            law = self.creep = creep_law(vp, tp)
+            KG = self.Kv_eff_inv @ law.G.T                      # vehicle response to Fx, Mz (31, 16)
+            #: gaps per unit F = (Q, Y, Fx, Mz): [A | Hc]; vehicle DOFs per unit F (Newmark step)
+            self.Hc = np.ascontiguousarray(self.Tc @ KG)
+            self.Bq = np.ascontiguousarray(np.hstack([self.Kv_eff_inv @ self.Tc.T, KG]))
+        if HAVE_NUMBA and self.creep is None:
             self._fd = _fast.FastData(self)
         self.setup_s = time.perf_counter() - t0
 
@@ -268,7 +287,7 @@ class CoupledFE:
         return ci, cc
 
     # ------------------------------------------------------------------ static state
-    def _static(self, x_model, rz, ry, fext):
+    def _static(self, x_model, rz, ry, fext, kappa=0.0):
         """Static equilibrium of vehicle + track with the tensionless contact.
 
         Active-set iteration on the set of lifted wheels, as the fast engine's
@@ -279,7 +298,9 @@ class CoupledFE:
         the set no longer changes.  The result is checked against the tensionless law.
 
         Returns (q, f, u, Ks, Sd, overturned): ``overturned`` when the equilibrium needs
-        all four wheels of one side lifted (no static equilibrium on the rails).
+        all four wheels of one side lifted (no static equilibrium on the rails).  Creep law
+        (``kappa``: the curvature): f has 32 entries (Q, Y, Fx, Mz), the spring law's equilibrium
+        refined by :meth:`_static_creep`.
         """
         mdl = self.model
         M, C, K, free = mdl.free_matrices()
@@ -342,8 +363,66 @@ class CoupledFE:
                 raise SimulationError("static equilibrium of vehicle and track not found "
                                       f"(check residual {max(np.max(np.abs(f - phi)), np.max(np.abs(R1))):.3g} N)")
             f = phi                                     # exactly zero on the lifted wheels
-        u = -(Xs @ f)                                   # original free numbering
+            if self.creep is not None:                  # the creep law's equilibrium, from the spring's
+                q, f = self._static_creep(q, f, g0, Ws, f0, fext, ry, kappa)
+        if self.creep is not None and overturned:
+            f = np.concatenate([f, np.zeros(16)])
+        u = -(Xs @ f[:16])                              # original free numbering
         return q, f, u[o], Ks, Sd, overturned
+
+    def _static_creep(self, q, f, g0, Ws, f0, fext, ry, kappa):
+        """(q, F) of the static equilibrium with the creep law (F = Q, Y, Fx, Mz of the 8 wheels;
+        :mod:`~hsr_gym.fe.creep_contact`), the velocities zero: Newton with backtracking (Jacobian by
+        central differences) from the spring law's equilibrium (q, f).  As the fast engine's
+        ``initial_state``, the equilibrium is that of the LINEAR creep law (tensionless, with the
+        flange springs): the saturation is left to the dynamics, so both solvers start alike."""
+        law, CH, Tc, Kv = self.creep, float(self.CH), self.Tc, self.Kv
+        lin = law.prm.copy()
+        lin[4] = 1e12                                   # μ → ∞: no saturation in the starting state
+        n = N_DOF
+        uin = np.r_[ry, kappa]
+        out = np.empty(4)
+
+        def resid(x, prm=lin):
+            qq, F = x[:n], x[n:]
+            ff, cc_ = F[:16], F[16:]
+            wf = Ws @ ff
+            g = g0 - wf - Tc @ qq
+            L = law.P @ np.r_[qq, -wf[8:]] + law.Pu @ uin + law.F0
+            phi = np.empty(32)
+            for w in range(8):
+                creep_wheel(g[w], g[8 + w], L[w], L[8 + w], L[16 + w], F[w], law.sg[w], prm, CH, out)
+                phi[[w, 8 + w, 16 + w, 24 + w]] = out
+            return np.concatenate([Kv @ qq - Tc.T @ (ff - f0) - law.G.T @ cc_ - fext, F - phi])
+
+        x = np.concatenate([q, f, np.zeros(16)])
+        R = resid(x)
+        r0 = np.max(np.abs(R))
+        h = np.r_[np.full(n, 1e-9), np.full(32, 1e-3)]
+        for _ in range(100):
+            if r0 < 1e-6:
+                break
+            J = np.empty((x.size, x.size))
+            for i in range(x.size):
+                e = np.zeros(x.size)
+                e[i] = h[i]
+                J[:, i] = (resid(x + e) - resid(x - e)) / (2 * h[i])
+            dx = np.linalg.solve(J, -R)
+            t = 1.0
+            while True:
+                xn = x + t * dx
+                Rn = resid(xn)
+                rn = np.max(np.abs(Rn))
+                if rn < (1 - 0.5 * t) * r0 or t < 1e-3:
+                    break
+                t *= 0.5
+            x, R, r0 = xn, Rn, rn
+        if r0 > 1e-3:               # rounding floor of the 63 equations (forces of order 1e5 N)
+            raise SimulationError(f"static equilibrium of vehicle and track with the creep contact not found "
+                                  f"(residual {r0:.3g} N)")
+        # the contact forces of that state under the saturated law (what the dynamics start from)
+        F = x[n:] - resid(x, law.prm)[n:]
+        return x[:n], F
 
     def _static_fixed_set(self, lifted, g0, Ws, f0, fext):
         """(q, f) of the static equilibrium with the wheels ``lifted`` (8,) open and the others
@@ -434,12 +513,13 @@ class CoupledFE:
         U0 = ex.inputs(np.array([0.0]), np.array([x0]), np.array([v]), dt)[0]
         ex.reset()
         rz0, ry0 = U0[fm.I_RAIL_Z:fm.I_RAIL_Z + 8], U0[fm.I_RAIL_Y:fm.I_RAIL_Y + 8]
+        kap0 = float(U0[fm.I_CURVATURE])
         fext0 = self.Bv @ U0[fm.I_ACC_Y:fm.I_WIND_MX + 1]
         xw = x0 + np.repeat(self.axles, 2)
-        q, f, u, Ks, _, over0 = self._static(xw - origin, rz0, ry0, fext0)
+        q, f, u, Ks, _, over0 = self._static(xw - origin, rz0, ry0, fext0, kap0)
         # track velocity of the moving static deflection: (u_s(x + v dt) − u_s(x)) / dt
         if v > 0 and not over0:
-            _, f1, u1, _, _, _ = self._static(xw + v * dt - origin, rz0, ry0, fext0)
+            _, f1, u1, _, _, _ = self._static(xw + v * dt - origin, rz0, ry0, fext0, kap0)
             ut = (u1 - u) / dt
         else:
             ut = np.zeros_like(u)
@@ -447,17 +527,25 @@ class CoupledFE:
         ci, cc = self._shape(xw - origin)
         Mf = BandedSPD(self.Mo)
         load = np.zeros_like(u)
-        np.add.at(load, self.D[ci], -cc * f[:, None])
+        np.add.at(load, self.D[ci], -cc * f[:16, None])
         ua = Mf.solve(load - self.Co @ ut - self.Ko @ u)
         qd = np.zeros(N_DOF)
-        qa = np.linalg.solve(self.Mv, fext0 + self.Tc.T @ (f - np.r_[np.full(8, self.Q0), np.zeros(8)])
-                             - self.Kv @ q)
+        gen = self.Tc.T @ (f[:16] - np.r_[np.full(8, self.Q0), np.zeros(8)])
+        if self.creep is not None:                     # the creep law's wheelset yaw moments (Fx, Mz)
+            gen = gen + self.creep.G.T @ f[16:]
+        qa = np.linalg.solve(self.Mv, fext0 + gen - self.Kv @ q)
         # records (one spare row: an overturn between two recorded steps is recorded too)
         n_rec = n_steps // every + 2
         has_mid = mdl.girder is not None
         rec = _fast.Records(np.empty(n_rec), np.empty(n_rec), np.empty((n_rec, N_DOF)),
                             *(np.empty((n_rec, N_WHEELS)) for _ in range(4)), np.empty(n_rec if has_mid else 1))
         mid_pos = self.pos[mdl.girder.midspan_w_dof] if has_mid else -1
+        crec = None
+        if self.creep is not None:             # creep law: y_rel and (Fx, Mz) records
+            crec = (np.empty((n_rec, N_WHEELS)), np.empty((n_rec, 16)))
+            crec[0][0] = self.Tc[8:] @ q - np.einsum("jk,jk->j", cc[8:], u[self.D[ci[8:]]]) - ry0
+            crec[1][0] = f[16:]
+        self._crec = crec
         tim = {"excitation": 0.0, "predictor": 0.0, "contact": 0.0, "correct": 0.0, "window": 0.0}
 
         def result(n_written, wall, steps, n_shift, n_fb, engine, t_over):
@@ -467,12 +555,13 @@ class CoupledFE:
                           sim_s_per_wall_s=steps * dt / wall if wall > 0 else np.inf, engine=engine,
                           contact_fallback_steps=n_fb)
             side = _overturn_side(rec.Q[n_written - 1]) if t_over is not None else -1
+            cr = {} if crec is None else {"yrel_m": crec[0][sl], "creep_FxMz": crec[1][sl]}
             return FEResult(rec.t[sl], rec.x[sl], rec.q[sl], rec.Q[sl], rec.Y[sl], rec.rz[sl], rec.ry[sl],
                             rec.mid[sl] if has_mid else None, self.Q0, timing,
-                            overturned=t_over is not None, t_overturned_s=t_over, overturn_side=side)
+                            overturned=t_over is not None, t_overturned_s=t_over, overturn_side=side, **cr)
 
         r_now = np.einsum("jk,jk->j", cc, u[self.D[ci]])
-        _record(rec, 0, 0.0, x0, q, f, r_now, u[mid_pos] if has_mid else None)
+        _record(rec, 0, 0.0, x0, q, f[:16], r_now, u[mid_pos] if has_mid else None)
         if over0:                      # no static equilibrium on the rails: overturned at t = 0
             return result(1, 0.0, 0, 0, 0, self.engine, 0.0)
         if self._use_compiled():
@@ -486,22 +575,27 @@ class CoupledFE:
 
     # ------------------------------------------------------------------ time loops
     def _use_compiled(self) -> bool:
+        """The compiled loop runs the spring law; the creep law runs in the reference loop (its contact
+        kernels compiled, docs/fe_solver.md, Creep contact), whatever ``engine`` says."""
         if self.engine not in ("numba", "numpy"):
             raise ConfigError("engine", self.engine, "'numba' or 'numpy'")
-        return self.engine == "numba"
+        return self.engine == "numba" and self.creep is None
 
     def _fast_data(self):
         if self._fd is None:
             self._fd = _fast.FastData(self)
         return self._fd
 
-    def _chunk_inputs(self, ex, k, m, x0, v):
-        """Vehicle loads Fv (m, 31) and rail inputs (m, 16: vertical, lateral) of steps k+1 .. k+m."""
+    def _chunk_inputs(self, ex, k, m, x0, v, curvature=False):
+        """Vehicle loads Fv (m, 31) and rail inputs (m, 16: vertical, lateral) of steps k+1 .. k+m
+        (and, with ``curvature``, the curvature κ (m,) at the car centre: the creep law's creepages)."""
         dt = self.nc.dt
         tt = (k + 1 + np.arange(m)) * dt
         Uc = ex.inputs(tt, x0 + v * tt, np.full(m, v), dt)
         Fv = np.ascontiguousarray(Uc[:, fm.I_ACC_Y:fm.I_WIND_MX + 1] @ self.Bv.T)
         rin = np.ascontiguousarray(np.hstack([Uc[:, fm.I_RAIL_Z:fm.I_RAIL_Z + 8], Uc[:, fm.I_RAIL_Y:fm.I_RAIL_Y + 8]]))
+        if curvature:
+            return Fv, rin, np.ascontiguousarray(Uc[:, fm.I_CURVATURE])
         return Fv, rin
 
     def _fail(self, status, fst):
@@ -533,6 +627,21 @@ class CoupledFE:
         Hf0 = Hv @ f0v
         off = np.zeros(8)
         phi, rel, fst, wk = np.empty(16), np.zeros(8, bool), np.zeros(3), contact_work()
+        law = self.creep
+        if law is not None:
+            # creep law (docs/fe_solver.md, Creep contact): the linear forces L = PV z − Vr (a1 z_n + a4 ż_n
+            # + a5 z̈_n)/V + Pu (r_y, κ) + F0 of z = (q, rail y at the wheels), PV = P + (a1/V) Vr
+            Vn = max(v, 1e-3)
+            PV = law.P + (c.a1 / Vn) * law.Vr
+            VrV = law.Vr / Vn
+            Lam_v = PV[:, :N_DOF] @ self.Bq                  # vehicle part of Λ (constant over the run)
+            Bq0 = self.Bq[:, :16] @ f0v
+            Ag = np.zeros((16, 32))
+            Lam = np.empty((24, 32))
+            phi = np.empty(32)
+            prm, sg = law.prm, law.sg
+            moving_rail = getattr(self, "_rail_velocity", "material") == "moving"
+            ytr = ytr_d = ytr_a = None
         n_shift = n_fb = 0
         n_written = 1
         k_over = None
@@ -541,7 +650,10 @@ class CoupledFE:
         while k < n_steps and k_over is None:
             te = time.perf_counter()
             m = min(chunk, n_steps - k)
-            Fv, rin_c = self._chunk_inputs(ex, k, m, x0, v)
+            if law is None:
+                Fv, rin_c = self._chunk_inputs(ex, k, m, x0, v)
+            else:
+                Fv, rin_c, kap_c = self._chunk_inputs(ex, k, m, x0, v, curvature=True)
             tim["excitation"] += time.perf_counter() - te
             for i in range(m):
                 k += 1
@@ -564,28 +676,61 @@ class CoupledFE:
                 rin[8:] += off
                 g_hat = r_hat + rin - c_hat + Hf0
                 g_hat[:8] += self.delta0
-                status = contact_solve(g_hat, A, f, CH, kY, tol, max_iter, rel, phi, fst, wk)
-                if status == FAILED:
-                    fst[2] = t
-                    self._fail(_fast.NO_CONVERGENCE, fst)
-                n_fb += status == FALLBACK
+                if law is None:
+                    status = contact_solve(g_hat, A, f, CH, kY, tol, max_iter, rel, phi, fst, wk)
+                    if status == FAILED:
+                        fst[2] = t
+                        self._fail(_fast.NO_CONVERGENCE, fst)
+                    n_fb += status == FALLBACK
+                else:
+                    # z at the step's start, the rail taken at the new contact points (its material velocity)
+                    cl = cc[8:]
+                    if moving_rail:
+                        if ytr is None:
+                            ytr = np.einsum("jk,jk->j", cl, u[Dci[8:]])
+                            ytr_d = np.zeros(8)
+                            ytr_a = np.zeros(8)
+                        zn, zdn, zan = np.r_[q, ytr], np.r_[qd, ytr_d], np.r_[qa, ytr_a]
+                    else:
+                        zn = np.r_[q, np.einsum("jk,jk->j", cl, u[Dci[8:]])]
+                        zdn = np.r_[qd, np.einsum("jk,jk->j", cl, ut[Dci[8:]])]
+                        zan = np.r_[qa, np.einsum("jk,jk->j", cl, ua[Dci[8:]])]
+                    z0 = np.r_[qh - Bq0, r_hat[8:]]
+                    L_hat = (PV @ z0 - VrV @ (c.a1 * zn + c.a4 * zdn + c.a5 * zan)
+                             + law.Pu @ np.r_[rin[8:], kap_c[i]] + law.F0)
+                    Lam[:] = Lam_v
+                    Lam[:, :16] -= PV[:, N_DOF:] @ Wt[8:]
+                    Ag[:, :16] = A
+                    Ag[:, 16:] = self.Hc
+                    status = creep_solve(g_hat, Ag, L_hat, Lam, f, sg, prm, CH, tol, max_iter, phi, rel, fst)
+                    if status == FAILED:
+                        fst[2] = t
+                        self._fail(_fast.NO_CONVERGENCE, fst)
+                    n_fb += status == FALLBACK
                 f = phi.copy()
                 t3 = time.perf_counter()
                 load = np.zeros_like(rhs)
-                np.add.at(load, Dci, -cc * f[:, None])
+                np.add.at(load, Dci, -cc * f[:16, None])
                 un = solve(rhs + load)
-                qn = qh + Kvi @ (Tc.T @ (f - f0v))
+                if law is None:
+                    qn = qh + Kvi @ (Tc.T @ (f - f0v))
+                else:
+                    qn = qh - Bq0 + self.Bq @ f
                 uan = a0 * (un - u) - a2 * ut - a3 * ua
                 ut = ut + dt * ((1 - gam) * ua + gam * uan)
                 u, ua = un, uan
                 qan = a0 * (qn - q) - a2 * qd - a3 * qa
                 qd = qd + dt * ((1 - gam) * qa + gam * qan)
                 q, qa = qn, qan
-                r_now = r_hat - Wt @ f
+                r_now = r_hat - Wt @ f[:16]
+                if law is not None and moving_rail:
+                    yan = a0 * (r_now[8:] - ytr) - a2 * ytr_d - a3 * ytr_a
+                    ytr_d = ytr_d + dt * ((1 - gam) * ytr_a + gam * yan)
+                    ytr, ytr_a = r_now[8:].copy(), yan
                 # lateral anchor follows a lifted wheel (it lands without a lateral jerk), and is
-                # re-anchored where the fallback released the lateral spring
+                # re-anchored where the fallback released the lateral spring (spring law only)
                 now_lift = (f[:8] <= 0) | rel
-                if np.any(now_lift):
+                if law is None and np.any(now_lift):
                     cw = Tc[8:] @ q
                     off = np.where(now_lift, cw - r_now[8:] - rin[8:] + off, off)
                 t4 = time.perf_counter()
@@ -604,7 +749,10 @@ class CoupledFE:
                 over = _overturn_side(f[:8]) >= 0
                 if k % every == 0 or over:
                     j = k // every + (k % every != 0)
-                    _record(rec, j, t, xc, q, f, r_now, u[mid_pos] if mid_pos >= 0 else None)
+                    _record(rec, j, t, xc, q, f[:16], r_now, u[mid_pos] if mid_pos >= 0 else None)
+                    if law is not None:
+                        self._crec[0][j] = Tc[8:] @ q - r_now[8:] - rin[8:]
+                        self._crec[1][j] = f[16:]
                     n_written = j + 1
                 if over:               # all four wheels of one side unloaded — stop here
                     k_over = k

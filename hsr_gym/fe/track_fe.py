@@ -49,9 +49,10 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from ..params._validate import check_int, check_keys, check_real, load_yaml
+from ..params._validate import check_choice, check_int, check_keys, check_real, load_yaml
 from ..params.paths import bundled
 from ..params.track import TrackParams
+from ..params.vehicle import LATERAL_LAWS
 from .assembly import Assembler, rayleigh_coefficients
 from .beam import NODE_DOFS, element_mass, element_stiffness, lateral_row, vertical_row
 from .bridge import GirderLayout
@@ -87,6 +88,9 @@ class FESettings:
     contact_tol_N: float = 1e-6
     contact_max_iter: int = 50
     rail_elements_per_bay: int = 2
+    #: lateral wheel–rail law of the FE solver: None (the vehicle set's ``contact.lateral``), "spring" or
+    #: "creep" (docs/fe_solver.md, Creep contact); :class:`~hsr_gym.fe.coupled.CoupledFE`'s ``contact`` overrides it
+    contact: str | None = None
 
     def __post_init__(self):
         check_real("dt_s", self.dt_s, 1e-6, 1e-2)
@@ -102,6 +106,8 @@ class FESettings:
         check_real("contact_tol_N", self.contact_tol_N, 0.0, 1e3, lo_open=True)
         check_int("contact_max_iter", self.contact_max_iter, 1, 1000)
         check_int("rail_elements_per_bay", self.rail_elements_per_bay, 1, 16)
+        if self.contact is not None:
+            check_choice("contact", self.contact, LATERAL_LAWS)
 
 
 def load_fe_settings(name_or_path: str | Path = "default") -> FESettings:

@@ -25,6 +25,7 @@ its peaks end at the overturn, and a run that stops before ``skip_s`` has none.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -32,8 +33,8 @@ import numpy as np
 
 from ..errors import ConfigError, SimulationError
 from ..params._validate import check_keys
-from ._common import (FE_SCHEMA, block, fe_settings, finish, integer, load_config, new_figure, progress_bar, real,
-                      real_list, save_figure, summary_head, text)
+from ._common import (FE_SCHEMA, block, choice, fe_settings, finish, integer, load_config, new_figure, optional,
+                      progress_bar, real, real_list, save_figure, summary_head, text)
 
 NAME = "fast-vs-full"
 
@@ -63,6 +64,9 @@ SCHEMA = {
     "tolerance": real(0.0, 1.0, lo_open=True),
     "filter": block({"kind": text(), "cutoff_hz": real(0.0, lo_open=True), "order": integer(1, 10)}),
     "bands_hz": real_list(0.0, 5000.0, min_len=2),
+    # lateral wheel-rail law of BOTH models in every scenario (null: each scenario's own, i.e. its vehicle
+    # set's `contact.lateral`); configs/studies/fast-vs-full-creep.yaml runs the crosswind cases with creep
+    "contact": optional(choice("spring", "creep")),
 }
 
 
@@ -151,8 +155,11 @@ def run(out_dir: Path, *, quick: bool = False, config=None, progress: bool = Tru
     qf = FilterSpec(**cfg["filter"])
     rows, cases, traces = [], [], []
     keys = [("max_dQ_Q0", "dQ_Q0"), ("max_nR", "nR"), ("max_YQ", "YQ"), ("max_prudhomme_ratio", "prudhomme")]
+    law = cfg.get("contact")
     for item in progress_bar(cfg["scenarios"], total=len(cfg["scenarios"]), desc=NAME, enabled=progress):
         sc = item["scenario"]
+        if law is not None:            # the same law for the fast model and the FE solver (docs/fe_solver.md)
+            sc = dataclasses.replace(sc, vehicle=sc.vehicle.with_lateral(law))
         # the fast model, exactly as `hsr-gym simulate` runs it
         from ..physics.engine import FastEngine
         eng = FastEngine(sc.vehicle, sc.track, sc.dt_s)
@@ -170,6 +177,7 @@ def run(out_dir: Path, *, quick: bool = False, config=None, progress: bool = Tru
         dt_fe = sim.nc.dt
         t_over_fast = _t_overturned(fr.t, fr.Q)
         case = {"name": item["name"], "base": item["base"], "note": item["note"], "vehicle": sc.vehicle.name,
+                "contact": sc.vehicle.wheel_rail.lateral, "fe_contact": sim.contact,
                 "speed_kmh": sc.speed_ms * 3.6, "mean_wind_kmh": (sc.wind.mean_ms * 3.6) if sc.wind else 0.0,
                 "irregularity": (f"{sc.irregularity.family} class {sc.irregularity.track_class}"
                                  if sc.irregularity is not None else "none"),
