@@ -12,10 +12,17 @@ each subsystem and solved for in every step:
   δ = δ0 + (z_rail + r_z) − z_wheel, δ0 = (Q0/C_H)^(2/3) the static compression,
   z_rail the rail displacement at the contact point (Hermite interpolation of
   the rail element, eq 5.4), r_z the vertical irregularity/defect input (eq 5.2);
-* lateral: linear spring Y = k_y (y_rail + r_y − y_wheel), k_y =
+* lateral, one of two laws (``contact``: the vehicle set's ``contact.lateral``, or
+  :attr:`FESettings.contact`, or the constructor's ``contact``; the bundled sets: spring):
+  ``spring`` — linear spring Y = k_y (y_rail + r_y − y_wheel), k_y =
   ``lateral_factor`` × the linearised Hertz stiffness at Q0 (eq 5.1) — the
   fast model's law; zero while the wheel is lifted, and re-anchored where it
-  lands (as the fast engine does).
+  lands (as the fast engine does); ``creep`` — the fast model's creep-force law
+  (Kalker's linear creep forces with saturation at μQ, the inclined tread,
+  gravitational stiffness, flange spring; :mod:`hsr_gym.fe.creep_contact`), with
+  32 contact unknowns (Q, Y, Fx, Mz of the 8 wheels) and the creepages from the
+  step's Newmark velocities, in the Newton Jacobian; it runs in the reference loop
+  (docs/fe_solver.md, Creep contact).
 
 Newmark average acceleration (β = 1/4, γ = 1/2, eq 5.25) for both
 subsystems; the effective matrices are factorised once

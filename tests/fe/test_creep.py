@@ -168,3 +168,23 @@ def test_bad_contact_refused(vt, tmp_path):
     with pytest.raises(ConfigError) as e:
         load_config("fast-vs-full", SCHEMA, config=c)
     assert e.value.field == "contact"
+
+
+@pytest.mark.slow
+def test_fast_vs_full_with_creep_quick(tmp_path):
+    """``hsr-gym study fast-vs-full`` with the creep law in BOTH models (configs/studies/fast-vs-full-creep.yaml,
+    quick block: 3 s of 60 km/h turbulent wind on FRA class 6, and the 90 km/h class 4 run that overturns; ≈ 2 min):
+    on the run compared on its peaks the fast model's peak ΔQ/Q0 and n_R are within 5 % of the FE solver's
+    (measured 0.09 % / 0.06 %); in the other both models overturn (their times are 10 % apart, not within
+    5 %: docs/reproduction.md §2, "With the creep contact")."""
+    from hsr_gym.params.paths import bundled
+    from hsr_gym.studies import run_study
+    s = run_study("fast-vs-full", tmp_path / "out", quick=True, config=bundled("studies", "fast-vs-full-creep"),
+                  progress=False)
+    cases = {c["name"]: c for c in s["cases"]}
+    assert all(c["contact"] == "creep" and c["fe_contact"] == "creep" for c in cases.values())
+    pk = cases["R5000_300kmh_wind60_FRA6"]
+    assert pk["compared_on"] == "peak dQ/Q0 and nR" and pk["pass"]
+    assert abs(pk["dQ_Q0_rel_diff"]) <= 0.05 and abs(pk["nR_rel_diff"]) <= 0.05
+    ov = cases["R5000_300kmh_wind90_FRA4"]
+    assert ov["fe_overturned"] and ov["fast_overturned"]
