@@ -647,8 +647,6 @@ class CoupledFE:
             Lam = np.empty((24, 32))
             phi = np.empty(32)
             prm, sg = law.prm, law.sg
-            moving_rail = getattr(self, "_rail_velocity", "material") == "moving"
-            ytr = ytr_d = ytr_a = None
         n_shift = n_fb = 0
         n_written = 1
         k_over = None
@@ -692,16 +690,9 @@ class CoupledFE:
                 else:
                     # z at the step's start, the rail taken at the new contact points (its material velocity)
                     cl = cc[8:]
-                    if moving_rail:
-                        if ytr is None:
-                            ytr = np.einsum("jk,jk->j", cl, u[Dci[8:]])
-                            ytr_d = np.zeros(8)
-                            ytr_a = np.zeros(8)
-                        zn, zdn, zan = np.r_[q, ytr], np.r_[qd, ytr_d], np.r_[qa, ytr_a]
-                    else:
-                        zn = np.r_[q, np.einsum("jk,jk->j", cl, u[Dci[8:]])]
-                        zdn = np.r_[qd, np.einsum("jk,jk->j", cl, ut[Dci[8:]])]
-                        zan = np.r_[qa, np.einsum("jk,jk->j", cl, ua[Dci[8:]])]
+                    zn = np.r_[q, np.einsum("jk,jk->j", cl, u[Dci[8:]])]
+                    zdn = np.r_[qd, np.einsum("jk,jk->j", cl, ut[Dci[8:]])]
+                    zan = np.r_[qa, np.einsum("jk,jk->j", cl, ua[Dci[8:]])]
                     z0 = np.r_[qh - Bq0, r_hat[8:]]
                     L_hat = (PV @ z0 - VrV @ (c.a1 * zn + c.a4 * zdn + c.a5 * zan)
                              + law.Pu @ np.r_[rin[8:], kap_c[i]] + law.F0)
@@ -730,10 +721,6 @@ class CoupledFE:
                 qd = qd + dt * ((1 - gam) * qa + gam * qan)
                 q, qa = qn, qan
                 r_now = r_hat - Wt @ f[:16]
-                if law is not None and moving_rail:
-                    yan = a0 * (r_now[8:] - ytr) - a2 * ytr_d - a3 * ytr_a
-                    ytr_d = ytr_d + dt * ((1 - gam) * ytr_a + gam * yan)
-                    ytr, ytr_a = r_now[8:].copy(), yan
                 # lateral anchor follows a lifted wheel (it lands without a lateral jerk), and is
                 # re-anchored where the fallback released the lateral spring (spring law only)
                 now_lift = (f[:8] <= 0) | rel
