@@ -5,7 +5,10 @@ control interval (piecewise-constant acceleration per knot, jerk-limited, within
 traction, braking and ATP limits) and :func:`samples` the speed and position at the
 physics steps.  The physics of a step lives below ``envs/``: the fast model's inputs in
 :func:`hsr_gym.excitation_kernel.build_inputs` and the risk criteria in
-:func:`hsr_gym.physics.risk_kernel.risk_chunk`.
+:func:`hsr_gym.physics.risk_kernel.risk_chunk`.  :func:`controller_inputs` runs the
+controller, the samples and the inputs of a range of slots in one call (what
+:class:`~hsr_gym.envs.batch.BatchPhysics` runs per range: one release of the GIL
+instead of one per stage, and no numpy between them).
 
 Written as plain loops and compiled by :func:`hsr_gym._jit.njit` (numba, ``pip install
 hsr_gym[fast]``); without numba, or with ``HSR_GYM_NO_NUMBA=1``, the same source runs as Python.
@@ -13,7 +16,7 @@ hsr_gym[fast]``); without numba, or with ``HSR_GYM_NO_NUMBA=1``, the same source
 from __future__ import annotations
 
 from .._jit import njit
-from ..excitation_kernel import locate
+from ..excitation_kernel import build_inputs, locate
 
 
 @njit
@@ -90,4 +93,32 @@ def samples(kv, ka, kx, h, n_sub, xs, vs):
                 j += 1
 
 
-__all__ = ["speed_knots", "samples"]
+@njit
+def controller_inputs(v, a, x, t, vcmd, frozen, rt, rt_x0, rt_dx, rt_n, n_knots, h, a_max, p_over_m, res_a, res_b,
+                      res_c, brake, jerk, tau, n_sub, dt, kv, ka, kx, xs, vs, ts, axles, b0, idb, ik, ioff, irr_x0,
+                      irr_dx, wp, wp_dt, wp_n, tdb, tk, toff, tsign, tscale, t_dt, state, active, aero, U, wind,
+                      wstat):
+    """One interval of a range of slots up to the engine: :func:`speed_knots` (arguments up to ``tau``),
+    the knots of the ``frozen`` slots held at (v, 0, x) (overturned or inactive: they stay where they
+    are), :func:`samples` (``n_sub`` steps of ``dt`` per knot) into xs, vs, the times ts[b, k] =
+    t[b] + (k + 1) dt, then :func:`hsr_gym.excitation_kernel.build_inputs` on them (arguments from
+    ``axles``; the route table is ``rt``)."""
+    speed_knots(v, a, x, vcmd, rt, rt_x0, rt_dx, rt_n, n_knots, h, a_max, p_over_m, res_a, res_b, res_c, brake,
+                jerk, tau, kv, ka, kx)
+    nb, nk1 = kv.shape
+    for b in range(nb):
+        if frozen[b]:
+            for k in range(nk1):
+                kv[b, k] = v[b]
+                ka[b, k] = 0.0
+                kx[b, k] = x[b]
+    samples(kv, ka, kx, h, n_sub, xs, vs)
+    T = ts.shape[1]
+    for b in range(nb):
+        for k in range(T):
+            ts[b, k] = t[b] + dt * (k + 1)
+    build_inputs(ts, xs, vs, axles, b0, idb, ik, ioff, irr_x0, irr_dx, rt, rt_x0, rt_dx, rt_n, wp, wp_dt, wp_n,
+                 tdb, tk, toff, tsign, tscale, t_dt, dt, state, active, aero, U, wind, wstat)
+
+
+__all__ = ["speed_knots", "samples", "controller_inputs"]

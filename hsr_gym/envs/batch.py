@@ -23,8 +23,9 @@ floating-point rounding of batched matrix products; tested).
 """
 from __future__ import annotations
 
+import itertools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import signal
@@ -47,7 +48,13 @@ from .episode import (IRREGULARITY_DX_M, PROCESS_DT_S, ROUTE_DX_M, WIND_DT_S, Ep
                        irregularity_database, route_table_grid, turbulence_database)
 
 KNOT_S = 0.05      #: knot length of the speed controller [s] (acceleration constant per knot)
-TIMING_STAGES = ("speed", "inputs", "engine", "risk")   #: stages timed in BatchPhysics.timing [s] (inputs: with aero)
+#: stages timed in BatchPhysics.timing [s], summed over the threads: the speed controller and the inputs
+#: (aerodynamic loads included) in one call (_kernels.controller_inputs), the engine, the risk criteria
+TIMING_STAGES = ("inputs", "engine", "risk")
+#: the rest of BatchPhysics.timing [s]: episodes drawn on the worker threads (``draws``) and started in their
+#: slots (``starts``) within a step
+TIMING_RESETS = ("draws", "starts")
+CHUNK_SLOTS = 8    #: least slots per range of a multi-threaded step (BatchPhysics.chunks)
 _ENGINES: dict = {}
 
 
@@ -81,6 +88,7 @@ class StepResult:
     wind_mean_ms: np.ndarray    #: the mean wind U(t) (the process, no turbulence) at the end [m/s]
     overturned: np.ndarray      #: bool
     time_s: np.ndarray          #: episode time at the end [s]
+    episodes: list = field(default_factory=list)   #: the episodes of ``draws`` (BatchPhysics.step), in order
 
 
 class BatchPhysics:
@@ -106,6 +114,7 @@ class BatchPhysics:
         self.wind_params = load_wind(cfg.wind.params_name)   # (set_config keeps it in step with cfg)
         self.aero = aero_model(base.aerodynamics, self.wind_params, self.cg)
         self.sos = DEFAULT_Q_FILTER.sos(self.dt)
+        self._zi_unit = signal.sosfilt_zi(self.sos)          # the filter's steady state for a unit input
         self.episodes: list[Episode | None] = [None] * n
         z = lambda *s: np.zeros(s)  # noqa: E731
         self.x, self.v, self.a, self.t, self.vcmd = z(n), z(n), z(n), z(n), z(n)
@@ -147,10 +156,10 @@ class BatchPhysics:
         self.wind = np.zeros((n, self.T, 5))
         self.QY = np.zeros((n, self.T, 16))
         self.kv, self.ka, self.kx = z(n, self.n_knots + 1), z(n, self.n_knots + 1), z(n, self.n_knots + 1)
-        self.xs, self.vs = z(n, self.T), z(n, self.T)
+        self.xs, self.vs, self.ts = z(n, self.T), z(n, self.T), z(n, self.T)
         self.risk_out = z(n, RK.N_RISK_OUT)
         self.wstat = z(n, 2)
-        self.timing = dict.fromkeys(TIMING_STAGES + ("steps",), 0.0)
+        self.timing = dict.fromkeys(TIMING_STAGES + TIMING_RESETS + ("steps",), 0.0)
         self.threads = max(1, int(threads))
         self._executor = None
         self._act = np.ones(n, bool)
@@ -212,7 +221,7 @@ class BatchPhysics:
         self.Q0side[i] = eng.Q0.reshape(2, 2, 2).sum(axis=1)
         self.lim[i] = prudhomme_limit_N(eng.Q0.reshape(4, 2).sum(axis=1))
         # risk state seeded with the initial sample (as simulate.run does)
-        self.zi[i] = signal.sosfilt_zi(self.sos)[:, None, :] * q_init[None, :8, None]
+        self.zi[i] = self._zi_unit[:, None, :] * q_init[None, :8, None]
         self.win_meta[i] = 0.0
         self.lastbad[i] = -1
         out = np.zeros((1, RK.N_RISK_OUT))
@@ -283,27 +292,46 @@ class BatchPhysics:
         self.key[i] = key
 
     # ------------------------------------------------------------------ stepping
-    def step(self, vcmd: np.ndarray, active: np.ndarray | None = None) -> StepResult:
+    def chunks(self, per_thread: int = 1) -> list[tuple[int, int]]:
+        """The contiguous slot ranges (lo, hi) a step's kernels run over: one with ``threads`` = 1 or
+        fewer than 2 · CHUNK_SLOTS slots, else ``per_thread`` per thread (at least CHUNK_SLOTS slots
+        each).  Each range costs a little more work (≈ 0.2 ms per range of a 64-slot step, measured), so a
+        step has one per thread, and two while episodes are drawn beside them: the threads take the next
+        range not yet started, so the one that draws an episode takes fewer."""
+        n = self.n
+        k = 1 if self.threads == 1 else min(per_thread * self.threads, n // CHUNK_SLOTS)
+        if k <= 1:
+            return [(0, n)]
+        b = np.linspace(0, n, k + 1).astype(int)
+        return [(int(lo), int(hi)) for lo, hi in zip(b[:-1], b[1:])]
+
+    def step(self, vcmd: np.ndarray, active: np.ndarray | None = None, draws=()) -> StepResult:
         """Advance every slot (or the ``active`` ones; the others are left unchanged) by one interval.
 
-        With ``threads`` > 1 and enough slots, the batch is cut into contiguous ranges advanced in
-        parallel (every kernel releases the GIL; numpy's large-array loops do too); each slot's
-        arithmetic is the same either way.
+        With ``threads`` > 1 and enough slots, the batch is cut into contiguous ranges
+        (:meth:`chunks`) that the calling thread and ``threads`` − 1 workers take in turn (every kernel
+        releases the GIL; numpy's large-array loops do too); each slot's arithmetic is the same either
+        way.
+
+        ``draws``: (slot, draw, start) triples: ``draw()`` gives slot's next :class:`Episode` from the
+        slot's own generator (touching nothing else) and runs on the threads beside the kernels; the
+        episodes are in the result's ``episodes``.  Those with ``start`` true (inactive slots: the vector
+        env's autoresets) are then started (:meth:`reset_slot`) in slot order before the result is
+        assembled, so the result is that of resetting those slots first and stepping the rest (the slots'
+        distance and jerk are 0); the others are drawn ahead of their reset (the SB3 adapter).
         """
         n, T, dt = self.n, self.T, self.dt
         act = np.ones(n, bool) if active is None else np.asarray(active, bool)
         self.vcmd[:] = np.where(act, vcmd, self.vcmd)
         x_start, a_start = self.x.copy(), self.a.copy()
         self._act = act
-        nr = self.threads if n >= 8 * self.threads else 1
-        if nr > 1:
-            bounds = np.linspace(0, n, nr + 1).astype(int)
-            futs = [self._pool().submit(self._advance_range, int(lo), int(hi), j == 0)
-                    for j, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:]))]
-            for f in futs:
-                f.result()
-        else:
-            self._advance_range(0, n, True)
+        tasks = [(self._draw_task, d) for d in draws] + [(self._advance_range, c)
+                                                          for c in self.chunks(2 if draws else 1)]
+        out = self._run(tasks)
+        eps = [e for e, _ in out[:len(draws)]]
+        for part in out:
+            for k, v in part[1].items():
+                self.timing[k] += v
         self.overturned |= act & (self.risk_out[:, 7] >= 0.0)
         # commit the state of active slots
         self.x = np.where(act, self.kx[:, -1], self.x)
@@ -311,12 +339,49 @@ class BatchPhysics:
         self.a = np.where(act, self.ka[:, -1], self.a)
         self.t = np.where(act, self.t + T * dt, self.t)
         self.last_risk = np.where(act[:, None], self.risk_out, self.last_risk)
+        starts = sorted((d[0], ep) for d, ep in zip(draws, eps) if d[2])
+        if starts:
+            t0 = time.perf_counter()
+            for i, ep in starts:
+                self.reset_slot(i, ep)
+                x_start[i], a_start[i] = self.x[i], self.a[i]
+            self.timing["starts"] += time.perf_counter() - t0
         jerk = np.abs(np.diff(np.concatenate([a_start[:, None], self.ka[:, :-1]], axis=1), axis=1)).sum(axis=1) \
             / (T * dt)
         self.timing["steps"] += 1
         return StepResult(self.x.copy(), self.v.copy(), self.a.copy(), self.x - x_start, jerk, self.risk_out.copy(),
                           self.wstat[:, 0].copy(), self.wstat[:, 1].copy(), self.wind[:, -1, 0].copy(),
-                          self.overturned.copy(), self.t.copy())
+                          self.overturned.copy(), self.t.copy(), eps)
+
+    def _run(self, tasks: list) -> list:
+        """Run ``tasks`` ((function, argument) pairs, each giving (result, timing dict)) on the calling thread
+        and up to ``threads`` − 1 workers, each thread taking the next task not yet started; the results in
+        task order.  An exception is raised (the first in task order) once every thread has stopped."""
+        nt = min(self.threads, len(tasks))
+        if nt <= 1:
+            return [f(a) for f, a in tasks]
+        res: list = [None] * len(tasks)
+        err: list = []
+        nxt = itertools.count()        # next() on a count is atomic under the GIL
+
+        def work():
+            for k in iter(nxt.__next__, None):
+                if k >= len(tasks) or err:
+                    return
+                try:
+                    f, a = tasks[k]
+                    res[k] = f(a)
+                except BaseException as e:   # noqa: BLE001 -- re-raised on the calling thread
+                    err.append((k, e))
+        futs = [self._pool().submit(work) for _ in range(nt - 1)]
+        try:
+            work()
+        finally:
+            for f in futs:
+                f.result()
+        if err:
+            raise min(err, key=lambda p: p[0])[1]
+        return res
 
     def close(self) -> None:
         """Shut the worker thread pool down (a later multi-threaded step starts a new one)."""
@@ -327,36 +392,36 @@ class BatchPhysics:
     def _pool(self):
         if self._executor is None:
             from concurrent.futures import ThreadPoolExecutor
-            self._executor = ThreadPoolExecutor(self.threads, thread_name_prefix="hsr_gym")
+            self._executor = ThreadPoolExecutor(max(self.threads - 1, 1), thread_name_prefix="hsr_gym")
         return self._executor
 
-    def _advance_range(self, lo: int, hi: int, timed: bool) -> None:
-        """Stages 1–4 for the slots lo..hi−1 (inactive ones are skipped by every stage)."""
+    @staticmethod
+    def _draw_task(d) -> tuple:
+        t0 = time.perf_counter()
+        ep = d[1]()
+        return ep, {"draws": time.perf_counter() - t0}
+
+    def _advance_range(self, chunk: tuple[int, int]) -> tuple:
+        """Stages 1–4 for the slots lo..hi−1 (inactive ones are skipped by every stage); (None, the stages'
+        times [s])."""
+        lo, hi = chunk
         T, dt = self.T, self.dt
         sl = slice(lo, hi)
         act = self._act[sl]
         clock = [time.perf_counter()]
         c = self.cfg.dynamics
-        kv, ka, kx = self.kv[sl], self.ka[sl], self.kx[sl]
-        K.speed_knots(self.v[sl], self.a[sl], self.x[sl], self.vcmd[sl], self.rt[sl], self.rt_x0[sl], ROUTE_DX_M,
-                      self.rt_n[sl], self.n_knots, self.h_knot, c.max_accel_ms2, c.power_per_mass_W_kg,
-                      c.resistance_a_ms2, c.resistance_b_1_s, c.resistance_c_1_m, c.service_brake_ms2,
-                      c.jerk_limit_ms3, c.tracking_time_s, kv, ka, kx)
-        # overturned and inactive slots stay where they are (the engine freezes an overturned vehicle)
-        frozen = self.overturned[sl] | ~act
-        if frozen.any():
-            kv[frozen] = self.v[sl][frozen, None]
-            ka[frozen] = 0.0
-            kx[frozen] = self.x[sl][frozen, None]
-        xs, vs = self.xs[sl], self.vs[sl]
-        K.samples(kv, ka, kx, self.h_knot, self.n_sub, xs, vs)
-        clock.append(time.perf_counter())
-        ts = self.t[sl, None] + dt * np.arange(1, T + 1)[None, :]
-        U, W = self.U[sl, 1:], self.wind[sl]
-        build_inputs(ts, xs, vs, self.axles, self.b0, self.idb, self.ik[sl], self.ioff[sl], self.irr_x0[sl],
-                     IRREGULARITY_DX_M, self.rt[sl], self.rt_x0[sl], ROUTE_DX_M, self.rt_n[sl], self.wp[sl],
-                     PROCESS_DT_S, self.wp_n[sl], self.tdb, self.tk[sl], self.toff[sl], self.tsign[sl],
-                     self.tscale[sl], WIND_DT_S, dt, self.ex_state[sl], act, self.aero, U, W, self.wstat[sl])
+        # stages 1 and 2 in one call; overturned and inactive slots stay where they are (the engine freezes an
+        # overturned vehicle)
+        K.controller_inputs(self.v[sl], self.a[sl], self.x[sl], self.t[sl], self.vcmd[sl], self.overturned[sl] | ~act,
+                            self.rt[sl], self.rt_x0[sl], ROUTE_DX_M, self.rt_n[sl], self.n_knots, self.h_knot,
+                            c.max_accel_ms2, c.power_per_mass_W_kg, c.resistance_a_ms2, c.resistance_b_1_s,
+                            c.resistance_c_1_m, c.service_brake_ms2, c.jerk_limit_ms3, c.tracking_time_s, self.n_sub,
+                            dt, self.kv[sl], self.ka[sl], self.kx[sl], self.xs[sl], self.vs[sl], self.ts[sl],
+                            self.axles, self.b0, self.idb, self.ik[sl], self.ioff[sl], self.irr_x0[sl],
+                            IRREGULARITY_DX_M, self.wp[sl], PROCESS_DT_S, self.wp_n[sl], self.tdb, self.tk[sl],
+                            self.toff[sl], self.tsign[sl], self.tscale[sl], WIND_DT_S, self.ex_state[sl], act,
+                            self.aero, self.U[sl, 1:], self.wind[sl], self.wstat[sl])
+        xs = self.xs[sl]
         clock.append(time.perf_counter())
         for g in self.groups.values():
             slots, st, eng = g["slots"], g["state"], g["engine"]
@@ -380,9 +445,7 @@ class BatchPhysics:
         clock.append(time.perf_counter())
         self._risk_kernel(sl, self.QY[sl], xs, self.risk_out[sl], act)
         clock.append(time.perf_counter())
-        if timed:
-            for name, t0, t1 in zip(TIMING_STAGES, clock[:-1], clock[1:]):
-                self.timing[name] += t1 - t0
+        return None, {name: t1 - t0 for name, t0, t1 in zip(TIMING_STAGES, clock[:-1], clock[1:])}
 
     def __getstate__(self):
         """Pickle without the thread pool and without the track / turbulence databases (tens of MB),

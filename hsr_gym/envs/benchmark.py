@@ -16,8 +16,13 @@ that compiles the kernels and fills the engine's lift-off caches):
   track stretch, wind process, anemometer, static equilibrium);
   ``reset_first_ms`` — the first reset of a process, which also builds the
   track and turbulence databases of the classes it meets;
-* ``vector_stage_ms`` — where a vector step's time goes (speed controller,
-  inputs, aerodynamic loads, engine, risk), per step;
+* ``vector_stage_ms`` — where a vector step's time goes, per step, summed over
+  the threads (thread work, not wall time): the speed controller with the
+  inputs and aerodynamic loads (``inputs``), the engine, the risk criteria,
+  the autoresets' episode draws on the worker threads (``draws``) and their
+  start in the slots after the kernels (``starts``); ``vector_cpu_ms`` — the
+  process's CPU time per step (every thread), which on a shared machine says
+  more than the wall time about what a change saved;
 * ``cartpole_steps_per_s`` — Gymnasium's CartPole-v1 in the same run, a
   yardstick of the machine's speed at the moment of measuring.
 
@@ -81,14 +86,15 @@ def _vector(num_envs: int, steps: int, seed: int, config=None, policy: str = "ra
     for k in ph.timing:
         ph.timing[k] = 0.0
     ends = 0
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(steps):
         _, _, te, tr, _ = env.step(act())
         ends += int(np.sum(te | tr))
-    el = time.perf_counter() - t0
+    el, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = max(ph.timing.pop("steps"), 1)
     out = {"env_steps_per_s": num_envs * steps / el, "episode_ends": ends, "threads": ph.threads,
-           "stage_ms": {k: 1e3 * v / n for k, v in ph.timing.items()}, "step_ms": 1e3 * el / steps}
+           "stage_ms": {k: 1e3 * v / n for k, v in ph.timing.items()}, "step_ms": 1e3 * el / steps,
+           "cpu_ms": 1e3 * cpu / steps}
     env.close()
     return out
 
@@ -135,7 +141,7 @@ def run_env_benchmark(quick: bool = False, num_envs: int = 64, seed: int = 0) ->
     cfg = load_config()
     return {"single_env_steps_per_s": single, "single_env_resets_in_timing": single_resets,
             "vector_env_steps_per_s": vec["env_steps_per_s"], "vector_num_envs": num_envs,
-            "vector_threads": vec["threads"], "vector_step_ms": vec["step_ms"],
+            "vector_threads": vec["threads"], "vector_step_ms": vec["step_ms"], "vector_cpu_ms": vec["cpu_ms"],
             "vector_episode_ends_in_timing": vec["episode_ends"], "vector_stage_ms": vec["stage_ms"],
             "vector_env_steps_per_s_storm_line_speed": storm["env_steps_per_s"],
             "vector_stage_ms_storm_line_speed": storm["stage_ms"],
@@ -224,8 +230,9 @@ def format_env_report(d: dict) -> str:
         f"(target >= 2000: {ok(d['single_env_steps_per_s'] >= 2000)})",
         f"  vector env x{d['vector_num_envs']} ({d['vector_threads']} threads): "
         f"{d['vector_env_steps_per_s']:.0f} env-steps/s (target >= 10000: "
-        f"{ok(d['vector_env_steps_per_s'] >= 10000)}); {d['vector_step_ms']:.2f} ms per step, of which "
-        + ", ".join(f"{k} {v:.2f}" for k, v in st.items()),
+        f"{ok(d['vector_env_steps_per_s'] >= 10000)}); {d['vector_step_ms']:.2f} ms per step"
+        + (f" ({d['vector_cpu_ms']:.2f} ms CPU)" if "vector_cpu_ms" in d else "")
+        + "; thread work per step [ms]: " + ", ".join(f"{k} {v:.2f}" for k, v in st.items()),
         f"  vector, storm at line speed: {d['vector_env_steps_per_s_storm_line_speed']:.0f} env-steps/s",
         f"  reset (default scenario): {d['reset_ms']:.1f} ms warm (target <= 50: {ok(d['reset_ms'] <= 50)}), "
         f"{d['reset_first_ms']:.0f} ms for the first of a process (builds the databases)",

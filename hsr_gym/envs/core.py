@@ -9,7 +9,8 @@ implementation and give the same numbers.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -81,6 +82,7 @@ class StepOut:
     cost: np.ndarray
     terminated: np.ndarray
     info: dict
+    drawn: dict = field(default_factory=dict)   #: slot -> episode drawn ahead (EnvCore.step's ``prefetch``)
 
 
 class EnvCore:
@@ -164,10 +166,15 @@ class EnvCore:
         self.preview = np.asarray(new.preview_m, float)
 
     # ------------------------------------------------------------------ reset / step
-    def reset_slot(self, i: int, rng: np.random.Generator) -> None:
+    def reset_slot(self, i: int, rng: np.random.Generator, episode=None) -> None:
+        """Start slot ``i``'s next episode: drawn from ``rng``, or ``episode`` when already drawn from it."""
         with blas_single_thread():
-            ep = self.phys.new_episode(rng)
+            ep = self.phys.new_episode(rng) if episode is None else episode
             self.phys.reset_slot(i, ep)
+        self._started(i, ep)
+
+    def _started(self, i: int, ep) -> None:
+        """The core's part of starting episode ``ep`` in slot ``i`` (the physics has started it)."""
         self._here = None
         self.steps[i] = 0
         self.travel_time[i] = 0.0
@@ -229,13 +236,32 @@ class EnvCore:
             self._here = self.phys.route_state(np.concatenate([x, x + self.preview[None, :]], axis=1))
         return self._here
 
-    def step(self, action: np.ndarray, active: np.ndarray | None = None) -> StepOut:
+    def step(self, action: np.ndarray, active: np.ndarray | None = None, resets=(), prefetch=()) -> StepOut:
+        """One interval of the ``active`` slots (default all).  ``resets``: (slot, generator) pairs of
+        inactive slots that start their next episode in this step (the vector env's autoresets), drawn on
+        the physics' worker threads beside the kernels: the result is that of :meth:`reset_slot` on each
+        first, then the step.  ``prefetch``: (slot, generator) pairs whose next episode is drawn there too
+        but not started: in the result's ``drawn``, for a later ``reset_slot(slot, generator, episode)``."""
         ph = self.phys
         act = np.ones(self.n, bool) if active is None else np.asarray(active, bool)
         vcmd = self.action_to_speed(action)
         v_line = self.here()[:, 0, 3]
+        draws = [(int(i), partial(ph.new_episode, rng), True) for i, rng in resets]
+        draws += [(int(i), partial(ph.new_episode, rng), False) for i, rng in prefetch]
+        if resets:
+            x_before = ph.x.copy()
         with blas_single_thread():
-            res = ph.step(vcmd, act)
+            res = ph.step(vcmd, act, draws)
+        if resets:
+            idx = np.array([d[0] for d in draws if d[2]])
+            for i in idx:
+                self._started(i, ph.episodes[i])
+            # the commanded and line speeds of the restarted slots at their new start, as if reset first
+            xq = x_before
+            xq[idx] = ph.x[idx]
+            self._here = ph.route_state(np.concatenate([xq[:, None], xq[:, None] + self.preview[None, :]], axis=1))
+            vcmd = self.action_to_speed(action)
+            v_line = self._here[:, 0, 3]
         self._here = None
         cfg = self.cfg
         ci = cfg.control_interval_s
@@ -260,7 +286,8 @@ class EnvCore:
         self.steps += act
         self.travel_time += np.where(act, ci, 0.0)
         info = self._info(res, terms, cost, vcmd)
-        return StepOut(self.observe(), reward, cost, terminated, info)
+        drawn = {d[0]: ep for d, ep in zip(draws, res.episodes) if not d[2]}
+        return StepOut(self.observe(), reward, cost, terminated, info, drawn)
 
     def _info(self, res, terms, cost, vcmd) -> dict:
         r = res.risk

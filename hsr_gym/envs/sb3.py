@@ -12,6 +12,13 @@ list of per-environment info dicts (``cost``, ``dQ_Q0``, ``nR``, ``speed_kmh``,
 (1, the default: ``hsr_gym/CrosswindSpeed-v1``'s reward and observation; 0:
 v0's); ``close()`` shuts the physics' worker threads down.
 
+With ``threads`` > 1 the next episodes of the sub-environments nearest their end
+are drawn ahead, one per step on the worker threads beside the kernels (at most
+:data:`PREFETCH_PER_ENVS` per 64 sub-environments wait), so that a reset within
+``step`` only starts an episode already drawn; every sub-environment draws its
+episodes from its own generator in the same order either way, so the results do
+not depend on it (nor on ``threads``).
+
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
     from hsr_gym.envs.sb3 import CrosswindSB3VecEnv
@@ -31,6 +38,7 @@ from ..errors import ConfigError
 from .core import EnvCore
 
 INFO_KEYS = ("cost", "speed_kmh", "position_m", "overturned", "travel_time_s")
+PREFETCH_PER_ENVS = 8     #: episodes drawn ahead and waiting, at most, per 64 sub-environments (≈ 1 MB each)
 
 
 class CrosswindSB3VecEnv(VecEnv):
@@ -50,6 +58,8 @@ class CrosswindSB3VecEnv(VecEnv):
         self.render_mode = None
         self._rngs = None
         self._actions = None
+        self._next: dict = {}     #: slot -> its next episode, drawn ahead from its generator
+        self._prefetch_cap = 0 if self._core.phys.threads == 1 else max(1, PREFETCH_PER_ENVS * int(num_envs) // 64)
         obs_space = spaces.Box(self._core.obs_low, self._core.obs_high, dtype=np.float32)
         super().__init__(int(num_envs), obs_space, spaces.Box(-1.0, 1.0, (1,), np.float32))
 
@@ -58,8 +68,9 @@ class CrosswindSB3VecEnv(VecEnv):
         n = self.num_envs
         if self._rngs is None or any(s is not None for s in self._seeds):
             self._rngs = [seeding.np_random(s)[0] for s in self._seeds]
+            self._next.clear()
         for i in range(n):
-            self._core.reset_slot(i, self._rngs[i])
+            self._core.reset_slot(i, self._rngs[i], self._next.pop(i, None))
             self.reset_infos[i] = dict(self._core.episode_info[i])
         self._reset_seeds()
         self._reset_options()
@@ -76,21 +87,36 @@ class CrosswindSB3VecEnv(VecEnv):
 
     def step_wait(self):
         core = self._core
-        out = core.step(self._actions)
+        out = core.step(self._actions, prefetch=self._prefetch())
+        self._next.update(out.drawn)
         truncated = (core.steps >= self.max_episode_steps) & ~out.terminated
         dones = out.terminated | truncated
         r = out.info["risk"]
-        infos = [{"cost": float(out.cost[i]), "dQ_Q0": float(r["dQ_Q0"][i]), "nR": float(r["nR"][i]),
-                  **{k: float(out.info[k][i]) for k in INFO_KEYS if k != "cost"}} for i in range(self.num_envs)]
+        cols = [out.cost.tolist(), r["dQ_Q0"].tolist(), r["nR"].tolist()]
+        cols += [np.asarray(out.info[k], float).tolist() for k in INFO_KEYS if k != "cost"]
+        keys = ("cost", "dQ_Q0", "nR") + tuple(k for k in INFO_KEYS if k != "cost")
+        infos = [dict(zip(keys, row)) for row in zip(*cols)]
         obs = out.obs
         if dones.any():
             for i in np.flatnonzero(dones):
                 infos[i]["terminal_observation"] = obs[i].copy()
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i])
-                core.reset_slot(i, self._rngs[i])
+                core.reset_slot(i, self._rngs[i], self._next.pop(i, None))
                 self.reset_infos[i] = dict(core.episode_info[i])
             obs = core.observe()
         return obs, out.reward.astype(np.float32), dones, infos
+
+    def _prefetch(self) -> list:
+        """The (slot, generator) pair to draw ahead in this step: the sub-environment nearest its end (by
+        steps and by distance) without a drawn episode waiting, while fewer than the cap wait."""
+        if len(self._next) >= self._prefetch_cap:
+            return []
+        core = self._core
+        near = np.maximum(core.steps / self.max_episode_steps, core.phys.x / core.length)
+        if self._next:
+            near[list(self._next)] = -np.inf
+        i = int(np.argmax(near))
+        return [] if near[i] == -np.inf else [(i, self._rngs[i])]
 
     def close(self) -> None:
         """Shut the physics' worker thread pool down."""

@@ -118,9 +118,8 @@ class CrosswindSpeedVectorEnv(VectorEnv):
         active = ~resetting
         a = np.where(active, a.reshape(self.num_envs), 0.0)     # the actions of resetting sub-envs are ignored
         self._core.check_actions(a)                              # before any sub-environment changes
-        for i in np.flatnonzero(resetting):
-            self._core.reset_slot(i, self._rngs[i])
-        out = self._core.step(a, active)
+        # the autoresets: drawn on the worker threads beside the kernels, as if reset before the step
+        out = self._core.step(a, active, [(i, self._rngs[i]) for i in np.flatnonzero(resetting)])
         steps = self._core.steps
         terminated = out.terminated & active
         truncated = np.zeros(self.num_envs, bool) if self.max_episode_steps is None else \
