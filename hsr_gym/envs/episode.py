@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
+from scipy.ndimage import maximum_filter1d
 
 from ..params._validate import check_choice
 from ..params.irregularity import ORE_LEVELS
@@ -350,7 +351,9 @@ def anemometer_readings(cfg: EnvConfig, rng: np.random.Generator, t_proc, U_p, p
     out = np.empty((n_ctrl + 1, 4))
     out[:, 0] = (c[i] - c[i - n10]) / n10
     out[:, 1] = (c[i] - c[i - n60]) / n60
-    win = np.lib.stride_tricks.sliding_window_view(run3, n60 - n3 + 1)
-    out[:, 2] = win[i - n60].max(axis=1)          # 3 s windows inside the last 60 s
+    # 3 s windows inside the last 60 s: the largest of run3[j .. j + W - 1], j = i - n60, by a running maximum
+    # (origin -(W // 2): the window starts at the output's index; max is exact, as over the windows one by one)
+    W = n60 - n3 + 1
+    out[:, 2] = maximum_filter1d(run3, W, origin=-(W // 2))[i - n60]
     out[:, 3] = np.arctan2(sn[i] - sn[i - n10], cs[i] - cs[i - n10])
     return out

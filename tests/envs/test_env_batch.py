@@ -248,6 +248,34 @@ def test_anemometer_means_without_noise_equal_the_wind():
     np.testing.assert_allclose(a[:, 3], 0.3, atol=1e-12)
 
 
+@pytest.mark.parametrize("hz", [4.0, 2.5, 1.0])
+def test_anemometer_gust_is_the_largest_3s_mean_in_the_last_60s(hz):
+    """The 3 s gust reading (a running maximum) equals the maximum over the 3 s running means of the last
+    60 s computed window by window (windows of 229, 143 and 58 samples: odd and even lengths)."""
+    cfg = load_config({"anemometer": {"sample_hz": hz}})
+    t_proc = np.arange(-60.0, cfg.wind.record_s + 1.0)
+    rng = np.random.default_rng(1)
+    U = 15.0 + 5.0 * rng.random(t_proc.size)
+    phi = np.zeros_like(t_proc)
+
+    def no_turb(tq):
+        z = np.zeros_like(tq)
+        return z, z, z
+    a = anemometer_readings(cfg, np.random.default_rng(2), t_proc, U, phi, no_turb, 20.0)
+    # the samples the station took, again (same generator, same draws)
+    r = np.random.default_rng(2)
+    ts = np.arange(-60.0, cfg.wind.record_s + 1e-9, 1.0 / hz)
+    gain = 1.0 + cfg.anemometer.gain_sigma * r.standard_normal()
+    speed = np.maximum(gain * np.abs(np.interp(ts, t_proc, U)) + cfg.anemometer.noise_ms * r.standard_normal(ts.size),
+                       0.0)
+    n3, n60 = max(int(round(3.0 * hz)), 1), int(round(60.0 * hz))
+    assert (n60 - n3 + 1) % 2 == (0 if hz == 1.0 else 1)
+    means = np.convolve(speed, np.full(n3, 1.0 / n3), "valid")       # means[m]: the mean of speed[m : m + n3]
+    for k in range(a.shape[0]):
+        i = min(int(math.floor((k * cfg.control_interval_s + 60.0) * hz + 1e-6)) + 1, ts.size)
+        assert a[k, 2] == pytest.approx(means[i - n60:i - n3 + 1].max(), rel=1e-12), k
+
+
 def test_batch_equals_slots_alone():
     """Two slots advanced together equal each advanced alone (no cross-talk)."""
     cfg = load_config({"route": CURVE})
