@@ -15,7 +15,12 @@ every slot by one control interval in one pass per stage:
    the kernel :class:`~hsr_gym.physics.risk.RiskMonitor` runs).
 
 Stages 1, 2 and 4 are loop kernels compiled by numba when it is installed; without it the
-same source runs as Python (slow, same results).
+same source runs as Python (slow, same results).  Stages 1 and 2 are one call per range of
+slots (:func:`_kernels.controller_inputs`).  With ``threads`` > 1 the slots are cut into
+contiguous ranges that the calling thread and the workers take in turn (the kernels release
+the GIL), and the episodes of the slots that restart in the step (the vector env's
+autoresets) are drawn by the same threads beside them; the results do not depend on the
+thread count (tested bit for bit).
 
 The single environment is a batch of one, so a vector environment of ``n``
 slots gives the same trajectories as ``n`` single environments (to
@@ -423,6 +428,7 @@ class BatchPhysics:
                             self.aero, self.U[sl, 1:], self.wind[sl], self.wstat[sl])
         xs = self.xs[sl]
         clock.append(time.perf_counter())
+        whole = None     # the engine's outputs when one call covered the whole range (the risk kernel reads them)
         for g in self.groups.values():
             slots, st, eng = g["slots"], g["state"], g["engine"]
             rows = np.flatnonzero((slots >= lo) & (slots < hi) & self._act[slots])
@@ -438,12 +444,14 @@ class BatchPhysics:
                 Y, st2 = eng.advance(st.take(rows), Ug, forces_only=True, workspace=True)
                 for f in ("zeta", "u_last", "overturned", "lifted_steps", "y_offset"):
                     getattr(st, f)[rows] = getattr(st2, f)
-            if contiguous:
+            if contiguous and sel.size == hi - lo:
+                whole = Y
+            elif contiguous:
                 self.QY[sel[0]:sel[-1] + 1] = Y
             else:
                 self.QY[sel] = Y
         clock.append(time.perf_counter())
-        self._risk_kernel(sl, self.QY[sl], xs, self.risk_out[sl], act)
+        self._risk_kernel(sl, self.QY[sl] if whole is None else whole, xs, self.risk_out[sl], act)
         clock.append(time.perf_counter())
         return None, {name: t1 - t0 for name, t0, t1 in zip(TIMING_STAGES, clock[:-1], clock[1:])}
 

@@ -11,7 +11,10 @@ variant), like Gymnasium's ``CartPoleVectorEnv`` next to ``CartPoleEnv``.
   flags False, ``info`` holds the reset info under the usual ``_key`` masks,
   combined with the stepped sub-environments' values: a key both carry, e.g.
   ``speed_kmh``, has the reset value where resetting and the step's value
-  elsewhere, and its mask is the union).
+  elsewhere, and its mask is the union).  The resetting sub-environments' new
+  episodes are drawn on the physics' worker threads while the others are
+  stepped, and started after them: the same results as resetting first
+  (tested bit for bit, values under False masks included).
 * Seeding: ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (a list
   of seeds is taken as is), exactly as N single environments reset with
   those seeds, and every later episode of sub-environment i draws from its
