@@ -410,7 +410,7 @@ class BatchPhysics:
         """Stages 1–4 for the slots lo..hi−1 (inactive ones are skipped by every stage); (None, the stages'
         times [s])."""
         lo, hi = chunk
-        T, dt = self.T, self.dt
+        dt = self.dt
         sl = slice(lo, hi)
         act = self._act[sl]
         clock = [time.perf_counter()]

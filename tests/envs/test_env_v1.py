@@ -1,6 +1,5 @@
 """hsr_gym/CrosswindSpeed-v1: the reward where time counts (its two properties) and the fixes of v0's
 review (docs/environment.md "Version history"); each fix test fails on the v0 code."""
-import threading
 import time
 import warnings
 
@@ -229,9 +228,12 @@ def test_sb3_adapter_close_stops_its_worker_threads():
     venv.seed(0)
     venv.reset()
     venv.step(np.ones((16, 1), np.float32))
-    assert any(t.name.startswith("hsr_gym") for t in threading.enumerate())
+    # its own workers (not those of an environment an earlier test left to the garbage collector, which
+    # stop on their own, later)
+    own = list(venv._core.phys._executor._threads)
+    assert own and all(t.name.startswith("hsr_gym") and t.is_alive() for t in own)
     venv.close()
-    assert not any(t.name.startswith("hsr_gym") and t.is_alive() for t in threading.enumerate())
+    assert not any(t.is_alive() for t in own)
 
 
 def test_core_uses_max_episode_steps():
