@@ -11,7 +11,10 @@ variant), like Gymnasium's ``CartPoleVectorEnv`` next to ``CartPoleEnv``.
   flags False, ``info`` holds the reset info under the usual ``_key`` masks,
   combined with the stepped sub-environments' values: a key both carry, e.g.
   ``speed_kmh``, has the reset value where resetting and the step's value
-  elsewhere, and its mask is the union).
+  elsewhere, and its mask is the union).  The resetting sub-environments' new
+  episodes are drawn on the physics' worker threads while the others are
+  stepped, and started after them: the same results as resetting first
+  (tested bit for bit, values under False masks included).
 * Seeding: ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (a list
   of seeds is taken as is), exactly as N single environments reset with
   those seeds, and every later episode of sub-environment i draws from its
@@ -118,9 +121,8 @@ class CrosswindSpeedVectorEnv(VectorEnv):
         active = ~resetting
         a = np.where(active, a.reshape(self.num_envs), 0.0)     # the actions of resetting sub-envs are ignored
         self._core.check_actions(a)                              # before any sub-environment changes
-        for i in np.flatnonzero(resetting):
-            self._core.reset_slot(i, self._rngs[i])
-        out = self._core.step(a, active)
+        # the autoresets: drawn on the worker threads beside the kernels, as if reset before the step
+        out = self._core.step(a, active, [(i, self._rngs[i]) for i in np.flatnonzero(resetting)])
         steps = self._core.steps
         terminated = out.terminated & active
         truncated = np.zeros(self.num_envs, bool) if self.max_episode_steps is None else \
