@@ -158,7 +158,9 @@ def _sb3(algo: str) -> Callable[[str | None], object]:
             if not hasattr(vn, "normalize_obs") or shape != want:
                 raise ConfigError("agent", spec, f"VecNormalize statistics for observations of shape {want} in "
                                   f"{vn_path.name} (they have shape {shape})")
-        agent = SB3Agent(model, vn, name=f"{algo}:{p.name}")
+        # the name the comparison tables show: the file's, or its run folder's for a run's model.zip
+        label = f"{algo}:{p.parent.name}/{p.name}" if p.name == "model.zip" and p.parent.name else f"{algo}:{p.name}"
+        agent = SB3Agent(model, vn, name=label)
         if residual:
             from .residual import ResidualAgent, check_wrapper_kwargs
             try:
@@ -166,7 +168,7 @@ def _sb3(algo: str) -> Callable[[str | None], object]:
             except ConfigError as e:
                 raise ConfigError("agent", spec, f"a model whose training record's residual settings are valid "
                                   f"({e.field}: {e.allowed})") from None
-            return ResidualAgent(agent, name=f"{algo}:{p.name}", **kw)
+            return ResidualAgent(agent, name=label, **kw)
         return agent
     return make
 

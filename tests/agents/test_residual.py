@@ -116,3 +116,22 @@ def test_an_unknown_or_repeated_wrapper_is_refused(tmp_path):
     with pytest.raises(ConfigError) as e:
         tr.load_train_config(p)
     assert e.value.field == f"{ENV_ID}.vec_env_wrapper"
+
+
+def test_the_shipped_policy_loads_for_evaluation_and_with_plain_sb3():
+    """The shipped policy (agents/policies/ppo_crosswind.zip) loads through ``ppo:PATH`` with its
+    statistics and through plain ``PPO.load``; its observation space is the environment's, with the
+    advice entry when its training record names the residual wrapper."""
+    from hsr_gym.demo import default_policy_path
+    p = default_policy_path()
+    m = sb3.PPO.load(p, device="cpu")
+    agent = make_agent(f"ppo:{p}")
+    env = CrosswindSB3VecEnv(2)
+    n = env.observation_space.shape[0]
+    meta = getattr(m, tr.MODEL_META)
+    assert m.observation_space.shape == ((n + 1,) if meta.get("residual") else (n,))
+    assert isinstance(agent, res.ResidualAgent) == bool(meta.get("residual"))
+    env.seed(0)
+    a, _ = agent.predict(env.reset())
+    assert a.shape == (2, 1) and np.all(np.abs(a) <= 1.0)
+    env.close()
