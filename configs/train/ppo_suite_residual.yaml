@@ -30,12 +30,12 @@ hsr_gym/CrosswindSpeed-v1:
   # lambda <- max(0, lambda + lr_lambda * (mean episode cost - cost_limit)); cost = excursion intervals.
   vec_env_wrapper:
     - hsr_gym.agents.lagrangian.LagrangianCostWrapper:
-        cost_limit: 0.01          # run D of docs/training.md
-        lr_lambda: 20.0
-        lambda_init: 0.0
+        cost_limit: 0.01
+        lr_lambda: 50.0           # faster than the from-scratch runs' 20, and started at 200: the residual
+        lambda_init: 200.0        # starts at the envelope agent's cost, so lambda must bind at once (docs/training.md)
         lambda_max: 1000.0
     # the envelope agent's action a_e appended to the observation; the environment gets clip(a_e + scale a_p, -1, 1)
     - hsr_gym.agents.residual.EnvelopeResidualWrapper:
-        scale: 1.0
+        scale: 0.5                # a correction of up to half the line speed (1.0 ran faster and riskier: docs/training.md)
         table: env_agent
   callback: hsr_gym.agents.lagrangian.LagrangianCallback
