@@ -35,7 +35,7 @@ Policy (:class:`EnvelopeAgent`).  Per sub-environment, from the observation
   (:class:`DirectionEquivalence`), over the direction ± ``direction_margin_deg`` (20°) widened at
   each preview point by the heading change to it; ``direction="worst"`` reads it at U;
 * the allowed speed at the train (d = 0) and at every preview distance d_i (500, 1000, 2000 m):
-  A_i = min(line speed at d_i, table(κ_i, cant_i, U, track class, axle load)), where a table
+  A_i = min(line speed at d_i, table(κ_i, cant_i, U or U_eq, track class, axle load)), where a table
   value of 0 (no safe speed: unsafe even at a standstill, or beyond the grid) is replaced by
   ``crawl_kmh`` (default 40 km/h): measured on the worst column (R 1800 m / 170 mm) at
   100-110 km/h wind, the risk at 0, 20 and 40 km/h is the same to 0.01, so a stop is no safer
