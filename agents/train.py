@@ -877,6 +877,8 @@ def train(config, out, *, seed: int = 0, algo: str | None = None, n_timesteps: i
         venv.close()
         if "eval_venv" in locals() and eval_venv is not None:
             eval_venv.close()
+        if "model" in locals() and getattr(model, "_logger", None) is not None:
+            model.logger.close()                 # its CSV / TensorBoard files (left open, they leak a handle)
 
 
 def _final_lambda(venv):
