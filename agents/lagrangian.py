@@ -45,16 +45,23 @@ CALLBACK_NAME = "hsr_gym.agents.lagrangian.LagrangianCallback"
 WRAPPER_DEFAULTS = {"cost_limit": 0.05, "lr_lambda": 5.0, "lambda_init": 0.0, "lambda_max": 1000.0}
 
 
-def check_wrapper_kwargs(kwargs, field: str = "vec_env_wrapper") -> dict:
-    """The wrapper's keyword arguments, checked (unknown key or bad value → ConfigError naming ``field.key``)."""
+def merge_kwargs(kwargs, defaults: dict, field: str) -> dict:
+    """A zoo wrapper's keyword mapping over its ``defaults`` (None: none); not a mapping or an unknown
+    key → ConfigError naming ``field`` / ``field.key``.  The values are the caller's to check."""
     if kwargs is None:
         kwargs = {}
     if not isinstance(kwargs, dict):
-        raise ConfigError(field, kwargs, "a mapping of " + ", ".join(WRAPPER_DEFAULTS))
-    out = dict(WRAPPER_DEFAULTS)
+        raise ConfigError(field, kwargs, "a mapping of " + ", ".join(defaults))
     for k, v in kwargs.items():
-        if k not in WRAPPER_DEFAULTS:
-            raise ConfigError(f"{field}.{k}", v, "one of " + ", ".join(WRAPPER_DEFAULTS))
+        if k not in defaults:
+            raise ConfigError(f"{field}.{k}", v, "one of " + ", ".join(defaults))
+    return {**defaults, **kwargs}
+
+
+def check_wrapper_kwargs(kwargs, field: str = "vec_env_wrapper") -> dict:
+    """The wrapper's keyword arguments, checked (unknown key or bad value → ConfigError naming ``field.key``)."""
+    out = merge_kwargs(kwargs, WRAPPER_DEFAULTS, field)
+    for k, v in out.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise ConfigError(f"{field}.{k}", v, "a finite number >= 0")
         out[k] = float(v)

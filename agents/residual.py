@@ -35,6 +35,8 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from hsr_gym.errors import ConfigError
 
+from .lagrangian import merge_kwargs
+
 WRAPPER_NAME = "hsr_gym.agents.residual.EnvelopeResidualWrapper"
 #: the wrapper's keyword arguments and their defaults
 WRAPPER_DEFAULTS = {"scale": 1.0, "table": "env_agent"}
@@ -42,22 +44,13 @@ WRAPPER_DEFAULTS = {"scale": 1.0, "table": "env_agent"}
 
 def check_wrapper_kwargs(kwargs, field: str = "vec_env_wrapper") -> dict:
     """The wrapper's keyword arguments, checked (unknown key or bad value → ConfigError naming ``field.key``)."""
-    if kwargs is None:
-        kwargs = {}
-    if not isinstance(kwargs, dict):
-        raise ConfigError(field, kwargs, "a mapping of " + ", ".join(WRAPPER_DEFAULTS))
-    out = dict(WRAPPER_DEFAULTS)
-    for k, v in kwargs.items():
-        if k not in WRAPPER_DEFAULTS:
-            raise ConfigError(f"{field}.{k}", v, "one of " + ", ".join(WRAPPER_DEFAULTS))
-        if k == "scale":
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 < v <= 2:
-                raise ConfigError(f"{field}.scale", v, "a number in (0, 2]")
-            out[k] = float(v)
-        else:
-            if not isinstance(v, str) or not v:
-                raise ConfigError(f"{field}.table", v, "an envelope table name of configs/agents/envelope/ or a path")
-            out[k] = v
+    out = merge_kwargs(kwargs, WRAPPER_DEFAULTS, field)
+    v = out["scale"]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 < v <= 2:
+        raise ConfigError(f"{field}.scale", v, "a number in (0, 2]")
+    out["scale"] = float(v)
+    if not isinstance(out["table"], str) or not out["table"]:
+        raise ConfigError(f"{field}.table", out["table"], "an envelope table name of configs/agents/envelope/ or a path")
     from .envelope_agent import table_names, table_path
     if not table_path(out["table"]).is_file():
         raise ConfigError(f"{field}.table", out["table"], "an envelope table: " + ", ".join(table_names())

@@ -947,7 +947,7 @@ def format_ppo_report(d: dict) -> str:
 HELP = "train a Stable-Baselines3 agent (PPO, SAC, PPO-Lagrangian) on the crosswind environment"
 DESCRIPTION = ("Train with Stable-Baselines3 on the batched environment (CrosswindSB3VecEnv, VecNormalize saved "
                "beside the model) from an RL Zoo hyper-parameter file keyed by the environment id "
-               "(configs/train/: ppo, ppo_lagrangian, ppo_suite, ppo_suite_lagrangian, sac). Writes DIR/model.zip (+ "
+               "(configs/train/: ppo, ppo_lagrangian, ppo_suite, ppo_suite_lagrangian, ppo_suite_residual, sac). Writes DIR/model.zip (+ "
                "model.vecnormalize.pkl), best/, checkpoints/, training_curve.csv (timesteps, return, cost, delay, "
                "overturns), progress.csv, eval/, tb/ (with tensorboard) and train.json last. Needs pip install "
                "'hsr_gym[rl]'. docs/training.md.")
@@ -956,11 +956,16 @@ FLAGS = {"config": "--config", "algo": "--algo", "n_timesteps": "--n-timesteps",
          "checkpoint_freq": "--checkpoint-freq", "torch_threads": "--torch-threads"}
 
 
+def _bundled_configs() -> list[str]:
+    from hsr_gym.params.paths import known_names
+    return known_names("train")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``hsr-gym train`` (registered in :data:`hsr_gym.cli.COMMANDS`)."""
     p.add_argument("--config", required=True, metavar="NAME|FILE.yaml",
                    help="RL Zoo hyper-parameter file keyed by the env id, or a bundled name of configs/train/ "
-                        "(ppo, ppo_lagrangian, ppo_suite, ppo_suite_lagrangian, sac)")
+                        "(" + ", ".join(_bundled_configs()) + ")")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (new or empty)")
     p.add_argument("--algo", default=None, choices=None, metavar="ALGO",
                    help="ppo or sac (default: from the config's file name, ppo*.yaml -> ppo)")

@@ -196,14 +196,8 @@ def run_episode(runs: Sequence[AgentRun], suite: ev.Suite, seed: int, table=None
         tc = float(info0["track_class"][0])
         axle = float(info0["axle_load_t"][0])
         states: list = [None] * n
-        done = np.zeros(n, bool)
-        ret = np.zeros(n)
-        exc = np.zeros(n, np.int64)
-        peak = np.full(n, -np.inf)
-        wmax = np.zeros(n)
-        gmax = np.zeros(n)
-        finite = np.isfinite(obs).all(axis=1)
-        final: list = [None] * n
+        tally = ev.EpisodeTally(obs, crit, cfg.control_interval_s)
+        done = tally.done
         for r in runs:
             r.trace = {k: [] for k in TRACE_COLUMNS}
         bar = None
@@ -230,14 +224,8 @@ def run_episode(runs: Sequence[AgentRun], suite: ev.Suite, seed: int, table=None
                 obs, rew, term, trunc, info = env.step(act)
                 steps += 1
                 live = ~done
-                ret += np.where(live, rew, 0.0)
                 cost = np.asarray(info["cost"], dtype=np.float64)
-                exc += (live & (cost > 0.0)).astype(np.int64)
                 pk = np.asarray(info["risk"][crit], dtype=np.float64)
-                peak = np.where(live, np.maximum(peak, pk), peak)
-                wmax = np.where(live, np.maximum(wmax, info["wind_mean_ms"]), wmax)
-                gmax = np.where(live, np.maximum(gmax, info["wind_gust_at_car_ms"]), gmax)
-                finite &= ~live | (np.isfinite(obs).all(axis=1) & np.isfinite(rew) & ev._finite(info, live))
                 kap = np.abs(obs[:, ix["curvature"]].astype(np.float64)) / KAPPA_SCALE
                 cant = np.maximum(obs[:, ix["cant"]].astype(np.float64), 0.0) * CANT_SCALE * 1000.0
                 line = np.asarray(info["line_speed_kmh"], dtype=np.float64)
@@ -264,10 +252,7 @@ def run_episode(runs: Sequence[AgentRun], suite: ev.Suite, seed: int, table=None
                     t["risk"].append(float(pk[i]))
                     t["cost"].append(float(cost[i]))
                     t["overturned"].append(bool(info["overturned"][i]))
-                ended = (term | trunc) & live
-                for i in np.flatnonzero(ended):
-                    final[i] = ev.episode_end(info, i, bool(term[i]), cfg.control_interval_s)
-                done |= ended
+                tally.step(obs, rew, term, trunc, info)
                 if bar is not None:
                     bar.update(1)
                 if steps > limit + 2:     # pragma: no cover - the time limit ends every episode
@@ -277,17 +262,7 @@ def run_episode(runs: Sequence[AgentRun], suite: ev.Suite, seed: int, table=None
                 bar.close()
         L = float(info0["route_length_m"][0])
         for i, r in enumerate(runs):
-            f = final[i]
-            delay = f["travel_time_s"] - float(t_min[i]) if not f["overturned"] else math.nan
-            r.metrics = {"scenario": sc.name, "episode": 0, "seed": s, "outcome": f["outcome"],
-                         "travel_time_s": f["travel_time_s"], "min_running_time_s": float(t_min[i]),
-                         "delay_s": delay, "min_running_time_continuous_s": float(t_cont[i]),
-                         "steps": f["steps"], "distance_km": min(max(f["position_m"], 0.0), L) / 1000.0,
-                         "excursion_intervals": int(exc[i]), "overturned": f["overturned"],
-                         "return": float(ret[i]), "peak_risk": float(peak[i]), "route_length_m": L,
-                         "track_class": int(info0["track_class"][i]), "axle_load_t": float(info0["axle_load_t"][i]),
-                         "max_wind_mean_ms": float(wmax[i]), "max_gust_at_car_ms": float(gmax[i]),
-                         "all_finite": bool(finite[i])}
+            r.metrics = {"scenario": sc.name, "episode": 0, "seed": s, **tally.row(i, info0, t_min, t_cont)}
         eps = ev._episodes_of(env)
         return {"scenario": sc.name, "episode_seed": s, "seed": seed, "route": str(info0["route"][0]),
                 "route_length_m": L, "track_class": int(tc), "axle_load_t": axle,

@@ -304,6 +304,52 @@ def episode_end(info: Mapping, b: int, terminated: bool, control_interval_s: flo
             "steps": int(round(t / control_interval_s)), "position_m": float(info["position_m"][b])}
 
 
+class EpisodeTally:
+    """The per-episode sums and maxima of n sub-environments side by side (one episode each), and each
+    episode's row of ``episodes.csv``: the one bookkeeping of the harness and the demo."""
+
+    def __init__(self, obs: np.ndarray, criterion: str, control_interval_s: float):
+        n = obs.shape[0]
+        self.criterion, self.dt = criterion, float(control_interval_s)
+        self.ret = np.zeros(n)
+        self.exc = np.zeros(n, np.int64)
+        self.peak = np.full(n, -np.inf)
+        self.wmax = np.zeros(n)
+        self.gmax = np.zeros(n)
+        self.finite = np.isfinite(obs).all(axis=1)
+        self.done = np.zeros(n, bool)
+        self.final: list[dict | None] = [None] * n
+
+    def step(self, obs, rew, term, trunc, info) -> np.ndarray:
+        """Count one vector step for the live slots; returns the slots whose episode ended in it."""
+        live = ~self.done
+        self.ret += np.where(live, rew, 0.0)
+        self.exc += (live & (np.asarray(info["cost"], dtype=np.float64) > 0.0)).astype(np.int64)
+        pk = np.asarray(info["risk"][self.criterion], dtype=np.float64)
+        self.peak = np.where(live, np.maximum(self.peak, pk), self.peak)
+        self.wmax = np.where(live, np.maximum(self.wmax, info["wind_mean_ms"]), self.wmax)
+        self.gmax = np.where(live, np.maximum(self.gmax, info["wind_gust_at_car_ms"]), self.gmax)
+        self.finite &= ~live | (np.isfinite(obs).all(axis=1) & np.isfinite(rew) & _finite(info, live))
+        ended = np.flatnonzero((term | trunc) & live)
+        for b in ended:
+            self.final[b] = episode_end(info, b, bool(term[b]), self.dt)
+        self.done[ended] = True
+        return ended
+
+    def row(self, b: int, info0: Mapping, t_min: np.ndarray, t_cont: np.ndarray) -> dict:
+        """Slot ``b``'s episode as a row (``info0`` the reset info, t_min / t_cont the minimum running times)."""
+        f = self.final[b]
+        L = float(info0["route_length_m"][b])
+        return {"outcome": f["outcome"], "travel_time_s": f["travel_time_s"], "min_running_time_s": float(t_min[b]),
+                "delay_s": f["travel_time_s"] - float(t_min[b]) if not f["overturned"] else math.nan,
+                "min_running_time_continuous_s": float(t_cont[b]), "steps": f["steps"],
+                "distance_km": min(max(f["position_m"], 0.0), L) / 1000.0, "excursion_intervals": int(self.exc[b]),
+                "overturned": f["overturned"], "return": float(self.ret[b]), "peak_risk": float(self.peak[b]),
+                "route_length_m": L, "track_class": int(info0["track_class"][b]),
+                "axle_load_t": float(info0["axle_load_t"][b]), "max_wind_mean_ms": float(self.wmax[b]),
+                "max_gust_at_car_ms": float(self.gmax[b]), "all_finite": bool(self.finite[b])}
+
+
 def _run_block(block: Block, agent, threads: int, on_episode: Callable[[], None] | None = None) -> list[dict]:
     """Run one block (its episodes side by side in one vector environment); one row per episode."""
     import gymnasium as gym
@@ -320,19 +366,12 @@ def _run_block(block: Block, agent, threads: int, on_episode: Callable[[], None]
         steps_limit = env.unwrapped.max_episode_steps
         obs, info0 = env.reset(seed=list(block.seeds))
         t_min, t_cont = _min_times_of(env, 100_000)
-        ret = np.zeros(n)
-        exc = np.zeros(n, np.int64)
-        peak = np.full(n, -np.inf)
-        wmax = np.zeros(n)
-        gmax = np.zeros(n)
-        finite = np.isfinite(obs).all(axis=1)
-        done = np.zeros(n, bool)
-        final: list[dict | None] = [None] * n
+        tally = EpisodeTally(obs, crit, cfg.control_interval_s)
         state = None
         episode_start = np.ones(n, bool)
         needs_reset = np.zeros(n, bool)
         steps = 0
-        while not done.all():
+        while not tally.done.all():
             action, state = pol.predict(obs, state=state, episode_start=episode_start, deterministic=True)
             a = np.asarray(action, dtype=np.float32)
             if a.size != n:
@@ -341,41 +380,16 @@ def _run_block(block: Block, agent, threads: int, on_episode: Callable[[], None]
             resetting = needs_reset
             obs, r, term, trunc, info = env.step(a.reshape(n, 1))
             steps += 1
-            live = ~done
-            ret += np.where(live, r, 0.0)
-            exc += (live & (np.asarray(info["cost"]) > 0.0)).astype(np.int64)
-            pk = np.asarray(info["risk"][crit], dtype=np.float64)
-            peak = np.where(live, np.maximum(peak, pk), peak)
-            wmax = np.where(live, np.maximum(wmax, info["wind_mean_ms"]), wmax)
-            gmax = np.where(live, np.maximum(gmax, info["wind_gust_at_car_ms"]), gmax)
-            finite &= ~live | (np.isfinite(obs).all(axis=1) & np.isfinite(r) & _finite(info, live))
-            ended = (term | trunc) & live
-            for b in np.flatnonzero(ended):
-                final[b] = episode_end(info, b, bool(term[b]), cfg.control_interval_s)
+            for _ in tally.step(obs, r, term, trunc, info):
                 if on_episode is not None:
                     on_episode()
-            done |= ended
             needs_reset = term | trunc
             episode_start = resetting.copy()
             if steps > (steps_limit or 100_000) + 2:     # pragma: no cover - the time limit ends every episode
                 raise RuntimeError("an episode did not end within the time limit")
-        rows = []
-        for b in range(n):
-            f = final[b]
-            L = float(info0["route_length_m"][b])
-            dist_km = min(max(f["position_m"], 0.0), L) / 1000.0
-            delay = f["travel_time_s"] - float(t_min[b]) if not f["overturned"] else math.nan
-            rows.append({"scenario": block.scenario, "scenario_index": block.scenario_index,
-                         "episode": block.episodes[b], "seed": block.seeds[b], "outcome": f["outcome"],
-                         "travel_time_s": f["travel_time_s"], "min_running_time_s": float(t_min[b]),
-                         "delay_s": delay, "min_running_time_continuous_s": float(t_cont[b]),
-                         "steps": f["steps"], "distance_km": dist_km, "excursion_intervals": int(exc[b]),
-                         "overturned": f["overturned"], "return": float(ret[b]), "peak_risk": float(peak[b]),
-                         "route_length_m": L, "track_class": int(info0["track_class"][b]),
-                         "axle_load_t": float(info0["axle_load_t"][b]), "max_wind_mean_ms": float(wmax[b]),
-                         "max_gust_at_car_ms": float(gmax[b]), "all_finite": bool(finite[b]),
-                         "_slot_steps": steps * n})
-        return rows
+        return [{"scenario": block.scenario, "scenario_index": block.scenario_index, "episode": block.episodes[b],
+                 "seed": block.seeds[b], **tally.row(b, info0, t_min, t_cont), "_slot_steps": steps * n}
+                for b in range(n)]
     finally:
         env.close()
 
