@@ -128,6 +128,17 @@ def lu_solve(J, r, piv, out):
 
 
 @njit
+def fixed_point_residual(f, phi, R, n):
+    """R = f − Φ over the first ``n`` unknowns; returns max|R| (the contact solves' convergence measure)."""
+    res = 0.0
+    for j in range(n):
+        R[j] = f[j] - phi[j]
+        if abs(R[j]) > res:
+            res = abs(R[j])
+    return res
+
+
+@njit
 def contact_phi(g_hat, A, f, rel, CH, kY, g, phi, dphi, R, closed):
     """Φ(ĝ − A f) and Φ' into ``phi``, ``dphi``, the residual ``R = f − Φ``, the contact state ``closed``
     (8,), with the lateral springs of the wheels ``rel`` (8,) released; returns max|R|."""
@@ -149,12 +160,7 @@ def contact_phi(g_hat, A, f, rel, CH, kY, g, phi, dphi, R, closed):
         else:
             phi[8 + w] = 0.0
             dphi[8 + w] = 0.0
-    res = 0.0
-    for j in range(16):
-        R[j] = f[j] - phi[j]
-        if abs(R[j]) > res:
-            res = abs(R[j])
-    return res
+    return fixed_point_residual(f, phi, R, 16)
 
 
 @njit

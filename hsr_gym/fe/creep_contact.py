@@ -47,7 +47,7 @@ from ..physics import fast_model as fm
 # the fast engine's saturation kernel (private in hsr_gym.physics._kernels; imported, not copied)
 from ..physics._kernels import _sat_factor_nb
 from ..physics.vehicle import N_DOF
-from .contact import FAILED, FALLBACK, NEWTON, lu_solve
+from .contact import FAILED, FALLBACK, NEWTON, fixed_point_residual, lu_solve
 
 N_CREEP = 32          #: unknowns of the creep contact problem: Q, Y, Fx, Mz of the 8 wheels
 N_Z = N_DOF + 8       #: kinematic state the creep rows read: 31 vehicle DOFs, rail lateral at the 8 wheels
@@ -156,12 +156,7 @@ def _creep_phi(g_hat, Ag, L_hat, Lam, F, sg, prm, CH, g, L, phi, R, loc, rel, cl
         closed[w] = creep_wheel(g[w], g[8 + w], L[w], L[8 + w], L[16 + w], F[w], sg[w], prm, CH, loc, rel[w])
         for k in range(4):
             phi[8 * k + w] = loc[k]
-    res = 0.0
-    for j in range(N_CREEP):
-        R[j] = F[j] - phi[j]
-        if abs(R[j]) > res:
-            res = abs(R[j])
-    return res
+    return fixed_point_residual(F, phi, R, N_CREEP)
 
 
 @njit
