@@ -130,12 +130,8 @@ class CrosswindSpeedVectorEnv(VectorEnv):
         reward = np.where(active, out.reward, 0.0)
         self._needs_reset = terminated | truncated
         info = _masked(out.info, active)
-        if resetting.any():       # combine: the stepped sub-envs keep their values and masks
-            for k, v in self._reset_info(resetting).items():
-                if k.startswith("_") or k not in info:
-                    info[k] = info[k] | v if k in info else v
-                else:
-                    info[k] = np.where(resetting, v, info[k])
+        if resetting.any():
+            _merge_reset_info(info, self._reset_info(resetting), resetting)
         return out.obs, reward, terminated, truncated, info
 
     def render(self):
@@ -152,6 +148,16 @@ class CrosswindSpeedVectorEnv(VectorEnv):
             self._renderer.close()
             self._renderer = None
         self._core.phys.close()
+
+
+def _merge_reset_info(info: dict, reset_info: dict, resetting: np.ndarray) -> None:
+    """Into a step's ``info``, the reset info of the sub-envs ``resetting`` (an autoreset step): the
+    stepped sub-envs keep their values and ``_key`` masks; a key only the reset has is added."""
+    for k, v in reset_info.items():
+        if k.startswith("_") or k not in info:
+            info[k] = info[k] | v if k in info else v
+        else:
+            info[k] = np.where(resetting, v, info[k])
 
 
 def _masked(info: dict, mask: np.ndarray) -> dict:

@@ -10,7 +10,7 @@ from hsr_gym.envs import _kernels as K
 from hsr_gym.envs.batch import BatchPhysics
 from hsr_gym.envs.config import load_config
 from hsr_gym.envs.episode import IRREGULARITY_DX_M, PROCESS_DT_S, ROUTE_DX_M, WIND_DT_S
-from hsr_gym.envs.vector import CrosswindSpeedVectorEnv, _masked
+from hsr_gym.envs.vector import CrosswindSpeedVectorEnv, _masked, _merge_reset_info
 from hsr_gym.excitation_kernel import build_inputs
 
 #: short episodes (time limit 6 intervals; storms: lift-off and overturns) so that many sub-envs reset
@@ -36,11 +36,7 @@ class SerialResets(CrosswindSpeedVectorEnv):
         self._needs_reset = terminated | truncated
         info = _masked(out.info, active)
         if resetting.any():
-            for k, v in self._reset_info(resetting).items():
-                if k.startswith("_") or k not in info:
-                    info[k] = info[k] | v if k in info else v
-                else:
-                    info[k] = np.where(resetting, v, info[k])
+            _merge_reset_info(info, self._reset_info(resetting), resetting)
         return out.obs, reward, terminated, truncated, info
 
 
