@@ -340,3 +340,31 @@ def test_bad_input_names_the_field(tmp_path):
     with pytest.raises(ConfigError) as e:
         plain_agent(t).predict(np.zeros(25))
     assert e.value.field == "obs"
+
+
+def test_trend_deadband_is_twice_the_measured_noise_of_the_10s_mean():
+    """The default dead band (0.17 of m60) is 2 σ of (m10 − m60) / m60 in steady turbulence: measured
+    on the suite's `steady_strong_wind` scenario (no storm, no gust bursts) at a constant 30 % of the
+    line speed, 16 episodes, readings after the first 60 s (docs/baselines.md, section (d): σ 0.087,
+    3,824 readings; g3 / m60 median 1.283).  Fails when the anemometer or the turbulence changes the noise by more than 10 %."""
+    import gymnasium as gym
+    from hsr_gym.agents.envelope_agent import DEFAULT_TREND_DEADBAND
+    from hsr_gym.evaluation import load_suite
+    s = load_suite()
+    sc = next(m for m in s.scenarios if m.name == "steady_strong_wind")
+    env = gym.make_vec("hsr_gym/CrosswindSpeed-v1", num_envs=16, vectorization_mode="vector_entry_point",
+                       config=sc.mapping)
+    obs, _ = env.reset(seed=list(range(1000, 1016)))
+    d, g = [], []
+    for t in range(300):
+        obs, _, te, tr, _ = env.step(np.full((16, 1), -0.4, np.float32))
+        if t > 60:
+            m10, m60 = obs[:, IDX["wind_mean_10s"]] * WIND_SCALE, obs[:, IDX["wind_mean_60s"]] * WIND_SCALE
+            d += list(((m10 - m60) / m60)[~(te | tr)])
+            g += list((obs[:, IDX["wind_gust_3s"]] * WIND_SCALE / m60)[~(te | tr)])
+    env.close()
+    sigma = float(np.std(d))
+    assert len(d) > 3000
+    assert DEFAULT_TREND_DEADBAND == pytest.approx(2.0 * sigma, rel=0.10), sigma
+    # and the 3 s gust over the 60 s mean: median 1.283 there, so g3 / 1.2 (the gust term) reads ≈ 7 % above m60
+    assert float(np.median(g)) == pytest.approx(1.283, rel=0.03)
