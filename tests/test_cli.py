@@ -576,8 +576,10 @@ def test_killed_simulate_leaves_target_as_it_was(sig, rc, tmp_path):
     SIGTERM or SIGKILL: DIR keeps its old files byte for byte, nothing is left beside it (simulate
     writes its temporary folder only after the run), and the status is 130 / 143 / killed."""
     out, before = _old_target(tmp_path)
-    _kill_midway(["simulate", "--duration-s", "25", "--no-plots", "--progress", "--overwrite", "--out", str(out)],
-                 lambda err: b"simulate default" in err, 0.3, sig, rc)
+    # the creep contact makes the run last ≈ 2 s on a quiet box (the spring's 25 s run can end within the
+    # 0.3 s settle there, and the kill then lands in the write, which is another test's case)
+    _kill_midway(["simulate", "--contact", "creep", "--duration-s", "25", "--no-plots", "--progress", "--overwrite",
+                  "--out", str(out)], lambda err: b"simulate default" in err, 0.3, sig, rc)
     assert _snapshot(out) == before
     assert _siblings(out) == []
 
